@@ -1,0 +1,189 @@
+"""The ``agribot`` command line: run, tree, bench, train, eval.
+
+Exit codes of ``agribot run``: 0 every expectation held, 1 one failed (named), 2 the
+mission file is unusable (nothing run, nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from agribot.mission import MissionError, load_mission
+
+console = Console()
+
+#: ``agribot train NAME`` / ``agribot eval NAME`` -> module with ``main(argv) -> int``.
+TRAINERS = {
+    "gesture": "models.gesture.train",
+    "activity": "models.activity.train",
+    "tracking": "models.tracking.train",
+}
+EVALUATORS = {
+    "gesture": "models.gesture.evaluate",
+    "activity": "models.activity.evaluate",
+    "tracking": "models.tracking.evaluate",
+}
+
+
+def _run(args: argparse.Namespace) -> int:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from agribot.report.expectations import check_all, metrics
+    from agribot.report.figure import render_report
+    from agribot.report.output import write_json, write_jsonl
+    from agribot.runtime import MissionRunner
+
+    try:
+        mission = load_mission(args.mission)
+    except MissionError as exc:
+        console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+        return 2
+    if args.duration is not None:
+        mission = mission.model_copy(update={"duration": args.duration})
+    if args.seed is not None:
+        mission = mission.model_copy(update={"seed": args.seed})
+    try:
+        runner = MissionRunner(mission)
+    except (OSError, ValueError, KeyError) as exc:
+        console.print(f"[bold red]error:[/] cannot set up {args.mission}: {exc}")
+        return 2
+    out = Path(args.out) if args.out else Path("runs") / mission.name
+    shown = 0
+    t0 = time.perf_counter()
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                  TextColumn("{task.completed:.1f}/{task.total:.0f} s sim"), TimeElapsedColumn(),
+                  console=console, disable=args.quiet, transient=True) as bar:  # fmt: skip
+        task = bar.add_task(mission.name, total=mission.duration)
+
+        def on_tick(t: float) -> None:
+            nonlocal shown
+            ev = runner.recorder.events
+            while shown < len(ev):
+                e = ev[shown]
+                shown += 1
+                if e["type"] == "mode_change" and not args.quiet:
+                    who = f" ({e['locked_worker']})" if e.get("locked_worker") else ""
+                    bar.console.print(f"  {e['t']:7.1f} s  → {e['to']}{who}: {e['why']}",
+                                      markup=False, highlight=False)
+            if int(t * 10) % 10 == 0:
+                bar.update(task, completed=t)
+
+        try:
+            rec = runner.run(on_tick)
+        except Exception as exc:  # fail-safe: the robot would be stopped; say why, write nothing
+            console.print(f"[bold red]error:[/] the run stopped at t={runner.sim.t:.1f} s: "
+                          f"{type(exc).__name__}: {exc}")  # fmt: skip
+            return 1
+    rec.wall_time = time.perf_counter() - t0
+    checks = check_all(rec)
+    figures = metrics(rec)
+    figures["expectations"] = [{"name": c.name, "passed": c.passed, "detail": c.detail} for c in checks]
+    write_jsonl(out / "events.jsonl", rec.events)
+    write_json(out / "metrics.json", figures)
+    if not args.no_report:
+        render_report(rec, out / "report.png")
+    if args.json:
+        write_json(Path(args.json), figures)
+    _summary(mission.name, figures, checks, out)
+    failed = [c for c in checks if not c.passed]
+    for c in failed:
+        console.print(f"[bold red]FAILED[/] {c.name}: {c.detail}")
+    return 1 if failed else 0
+
+
+def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: ignore[type-arg]
+    table = Table(title=f"mission {name}", show_header=True)
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    rtf = f["real_time_factor"]
+    rows = [
+        ("simulated time", f"{f['duration_s']:.0f} s ({f['ticks']} ticks)"),
+        ("real-time factor", f"{rtf:.0f}x" if rtf else "-"),
+        ("mode changes", str(f["mode_changes"])),
+        ("commands accepted / ignored", f"{f['commands_accepted']} / {f['commands_ignored']}"),
+        ("obeyed from others", str(f["accepted_from_others"])),
+        ("safety interventions", str(f["safety_interventions"])),
+        ("collisions", str(f["collisions"])),
+        ("min gap to people", f"{f['min_gap_m']:.2f} m"),
+        ("min clearance to obstacles", f"{f['min_clearance_m']:.2f} m"),
+    ]
+    for act, e in f["follow_distance_error"].items():
+        rows.append((f"follow RMS error: {act}", f"{e['rms']:.3f} m (n={e['n']})"))
+    for site, when in f["site_reached_s"].items():
+        rows.append((f"reached {site}", f"{when:.1f} s" if when is not None else "no"))
+    for c in checks:
+        rows.append((("✔ " if c.passed else "✘ ") + c.name, c.detail))
+    for r in rows:
+        table.add_row(*r)
+    console.print(table)
+    console.print(f"outputs: {out}/events.jsonl, metrics.json, report.png")
+
+
+def _tree(args: argparse.Namespace) -> int:
+    import py_trees
+
+    from behaviours.tree import create_root
+
+    root = create_root()
+    print(py_trees.display.unicode_tree(root))
+    if args.dot:
+        Path(args.dot).write_text(py_trees.display.dot_tree(root).to_string())
+        print(f"wrote {args.dot}")
+    return 0
+
+
+def _dispatch(table: dict[str, str], what: str, argv: list[str]) -> int:
+    if not argv or argv[0] not in table:
+        console.print(f"usage: agribot {what} {{{','.join(table)}}} [options]")
+        return 2
+    try:
+        module = importlib.import_module(table[argv[0]])
+    except ModuleNotFoundError as exc:
+        console.print(f"[bold red]error:[/] agribot {what} {argv[0]} is not available: {exc}")
+        return 2
+    return int(module.main(argv[1:]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``agribot`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("train", "eval"):
+        return _dispatch(TRAINERS if argv[0] == "train" else EVALUATORS, argv[0], argv[1:])
+    parser = argparse.ArgumentParser(prog="agribot", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    p_run = sub.add_parser("run", help="run a YAML mission in the simulator")
+    p_run.add_argument("mission")
+    p_run.add_argument("--out", help="output folder (default runs/<mission>)")
+    p_run.add_argument("--json", help="also write the metrics to this JSON file")
+    p_run.add_argument("--duration", type=float, help="override the mission duration [s]")
+    p_run.add_argument("--seed", type=int, help="override the mission seed")
+    p_run.add_argument("--no-report", action="store_true", help="skip report.png")
+    p_run.add_argument("--quiet", action="store_true", help="no progress bar or live mode log")
+    p_tree = sub.add_parser("tree", help="print the behaviour tree")
+    p_tree.add_argument("--dot", help="also write it as Graphviz dot to this file")
+    p_bench = sub.add_parser("bench", help="time the pipeline and print the performance table")
+    p_bench.add_argument("--json", help="write the figures to this JSON file")
+    p_bench.add_argument("--quick", action="store_true", help="fewer repetitions")
+    sub.add_parser("train", help="train a model: agribot train {gesture,activity,tracking} ...")
+    sub.add_parser("eval", help="evaluate a model: agribot eval {gesture,activity,tracking} ...")
+    args = parser.parse_args(argv)
+    if args.cmd == "run":
+        return _run(args)
+    if args.cmd == "tree":
+        return _tree(args)
+    if args.cmd == "bench":
+        from agribot.bench import bench_main
+
+        return bench_main(args)
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

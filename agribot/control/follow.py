@@ -1,0 +1,99 @@
+"""Following control: distance goal (seed 000 Eq 15), PID on distance (Eq 16), pure pursuit (Eq 17)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from agribot.mission import Following
+from agribot.sim.activities import NEAR_ACTIVITIES
+
+
+def follow_distance_goal(activity: str | None, robot_length: float, cfg: Following) -> float:
+    """Seed 000 Eq 15: d_goal = 1.4 + L/2 while harvesting, 0.4 + L/2 in transition/loading [m].
+
+    Walking, standing and unknown activity keep the far distance: the safe default.
+    """
+    offset = cfg.near_offset if activity in NEAR_ACTIVITIES else cfg.far_offset
+    return offset + robot_length / 2.0
+
+
+@dataclass
+class PID:
+    """PID on the distance error eta = d - d_goal (seed 000 Eq 16), with anti-windup.
+
+    v = Kp eta + Ki integral(eta dt) + Kd d(eta)/dt, clamped to [out_min, out_max]; the
+    integral only accumulates while the output is not saturated (conditional integration).
+    """
+
+    kp: float
+    ki: float
+    kd: float
+    out_min: float
+    out_max: float
+    integral: float = 0.0
+    prev: float | None = None
+
+    def reset(self) -> None:
+        self.integral, self.prev = 0.0, None
+
+    def step(self, eta: float, dt: float) -> float:
+        """One update with error ``eta`` [m] after ``dt`` [s]; returns v [m/s]."""
+        deriv = 0.0 if self.prev is None or dt <= 0 else (eta - self.prev) / dt
+        self.prev = eta
+        candidate = self.integral + eta * dt
+        raw = self.kp * eta + self.ki * candidate + self.kd * deriv
+        out = min(max(raw, self.out_min), self.out_max)
+        if out == raw:  # not saturated: accept the integral step
+            self.integral = candidate
+        return out
+
+
+def pure_pursuit_omega(v: float, eta: float, x: float, y: float, kp: float,
+                       eta_min: float = 0.05) -> float:  # fmt: skip
+    """Seed 000 Eq 17: theta = atan(Y/X), omega = 2 (v / eta) sin(theta) [rad/s].
+
+    As eta -> 0 the ratio v/eta tends to the proportional gain (v ~ Kp eta), so below
+    ``eta_min`` [m] we use ``kp`` instead of dividing by a vanishing error. ``atan2`` keeps
+    the bearing right for targets beside or behind the robot; a target behind turns the
+    robot at the ratio's magnitude.
+    """
+    theta = math.atan2(y, x)
+    ratio = v / eta if abs(eta) >= eta_min else kp
+    ratio = abs(ratio) if abs(theta) > math.pi / 2 else ratio
+    return 2.0 * ratio * math.sin(theta)
+
+
+@dataclass
+class FollowController:
+    """Drives towards a target at (X, Y) in the robot frame, holding ``d_goal``."""
+
+    cfg: Following
+    max_speed: float
+    max_reverse: float
+
+    def __post_init__(self) -> None:
+        self.pid = PID(self.cfg.kp, self.cfg.ki, self.cfg.kd, -self.max_reverse, self.max_speed)
+
+    def reset(self) -> None:
+        self.pid.reset()
+
+    def command(self, x: float, y: float, d_goal: float, dt: float,
+                radial_speed: float = 0.0) -> tuple[float, float, float]:  # fmt: skip
+        """(v [m/s], omega [rad/s], eta [m]) for a target at robot-frame (x, y) [m].
+
+        ``radial_speed`` [m/s] is the target's own speed away from the robot (Kalman
+        estimate); with ``cfg.feedforward`` it is added to Eq 16's output so a walking
+        worker is followed without the steady lag of a pure PID (eta = v / Kp).
+        """
+        d = math.hypot(x, y)
+        eta = d - d_goal
+        v = self.pid.step(eta, dt)
+        if self.cfg.feedforward:
+            v = min(max(v + max(radial_speed, 0.0), -self.max_reverse), self.max_speed)
+        omega = pure_pursuit_omega(v, eta, x, y, self.cfg.kp)
+        # Turn on the spot towards a target far off the heading rather than drive away.
+        if abs(math.atan2(y, x)) > math.radians(60):
+            v = 0.0
+            omega = math.copysign(min(1.0, abs(omega) + 0.5), math.atan2(y, x))
+        return v, omega, eta

@@ -1,0 +1,122 @@
+"""The safety governor: the one choke point every motion command passes.
+
+The envelope (``mission.Safety``, README "Safety envelope"):
+- overall speed cap (the robot's ``max_speed``) and ``near_speed`` (seed 002: 0.2 m/s)
+  whenever a person is within ``near_radius`` of the robot front or a solid obstacle within
+  ``obstacle_margin``;
+- gaps, measured from the robot's outline to a person's following point: nothing may close
+  a gap below ``min_gap`` (seed 002: 0.5 m) -- except the locked worker while near-following
+  for loading, who may be approached to ``loading_gap`` (seed 000: 0.4 m); below
+  ``hard_gap`` only motion that opens the gap passes;
+- stale perception (older than ``stale_after``), a lost follow target, and the latched
+  emergency stop (only the retreat, at ``retreat_speed``, away from people) -> stop;
+- no motion whose next half-second would put the outline into a solid box.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from agribot.mission import Robot, Safety
+from agribot.sim.world import Occluders
+
+LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
+
+
+@dataclass(frozen=True)
+class PersonGap:
+    """A person near the robot: robot-frame position (X, Y) [m] and whether it is the locked
+    worker being approached for loading (who gets ``loading_gap``)."""
+
+    x: float
+    y: float
+    loading_approach: bool = False
+
+
+@dataclass(frozen=True)
+class SafeCommand:
+    """The command that reaches the actuator, and every rule that changed it."""
+
+    v: float
+    w: float
+    interventions: tuple[str, ...]
+
+
+def outline_distance(x: float, y: float, length: float, width: float) -> float:
+    """Distance [m] from a robot-frame point to the robot's rectangle (0 inside)."""
+    dx = max(abs(x) - length / 2.0, 0.0)
+    dy = max(abs(y) - width / 2.0, 0.0)
+    return math.hypot(dx, dy)
+
+
+class SafetyGovernor:
+    """Applies the envelope to a desired (v, w)."""
+
+    def __init__(self, safety: Safety, robot: Robot, solid: Occluders) -> None:
+        self.safety, self.robot, self.solid = safety, robot, solid
+        hl, hw = robot.length / 2.0, robot.width / 2.0
+        xs = np.linspace(-hl, hl, 5)
+        ys = np.linspace(-hw, hw, 3)
+        self._outline = np.concatenate([
+            np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
+            np.stack([np.full_like(ys, hl), ys], 1), np.stack([np.full_like(ys, -hl), ys], 1),
+        ])  # fmt: skip
+
+    def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float) -> float:
+        if not self.solid.boxes:
+            return math.inf
+        x, y, h = pose
+        h2 = h + w * LOOKAHEAD
+        x2 = x + v * LOOKAHEAD * math.cos(h + 0.5 * w * LOOKAHEAD)
+        y2 = y + v * LOOKAHEAD * math.sin(h + 0.5 * w * LOOKAHEAD)
+        c, s = math.cos(h2), math.sin(h2)
+        pts = np.stack([x2 + c * self._outline[:, 0] - s * self._outline[:, 1],
+                        y2 + s * self._outline[:, 0] + c * self._outline[:, 1]], 1)  # fmt: skip
+        return self.solid.clearance(pts)
+
+    def govern(
+        self,
+        v: float,
+        w: float,
+        *,
+        pose: tuple[float, float, float],
+        people: list[PersonGap],
+        perception_age: float,
+        estop: bool,
+        follow_target_lost: bool = False,
+    ) -> SafeCommand:
+        """The safe version of command (v [m/s], w [rad/s]) in the current situation."""
+        s, r = self.safety, self.robot
+        why: list[str] = []
+        if perception_age > s.stale_after:
+            return SafeCommand(0.0, 0.0, ("stale perception",))
+        if follow_target_lost:
+            return SafeCommand(0.0, 0.0, ("target lost",))
+        if estop:
+            if abs(v) > s.retreat_speed or abs(w) > 0.0:
+                why.append("emergency stop: retreat speed only")
+            v = max(-s.retreat_speed, min(s.retreat_speed, v))
+            w = 0.0
+        cap = r.max_speed
+        for p in people:
+            gap = outline_distance(p.x, p.y, r.length, r.width)
+            limit = s.loading_gap if p.loading_approach else s.min_gap
+            closing = v * p.x > 0.0  # moving towards the side the person is on
+            if gap < s.near_radius:
+                cap = min(cap, s.near_speed)
+            if closing and (gap <= limit or gap <= s.hard_gap):
+                why.append(f"gap {gap:.2f} m below {limit:.2f} m")
+                v = 0.0
+        if self._clearance_after(pose, 0.0, 0.0) < s.obstacle_margin:
+            cap = min(cap, s.near_speed)
+        if abs(v) > cap:
+            why.append(f"speed capped at {cap:.1f} m/s")
+            v = math.copysign(cap, v)
+        if (v != 0.0 or w != 0.0) and self._clearance_after(pose, v, w) <= 0.02:
+            if self._clearance_after(pose, v, w) < self._clearance_after(pose, 0.0, 0.0):
+                why.append("obstacle ahead")
+                v, w = 0.0, 0.0
+        return SafeCommand(v, w, tuple(why))

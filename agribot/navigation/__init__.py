@@ -1,0 +1,1 @@
+"""Localisation, geodesy and path tracking."""

@@ -1,0 +1,1 @@
+"""Run records: events, metrics, expectations and the report figure."""

@@ -1,0 +1,145 @@
+"""Records a run: per-tick series, tick-level events and the figures the report needs.
+
+Events (``events.jsonl``, one JSON object per line, in time order):
+``mode_change`` (from, to, why), ``command_accepted`` / ``command_ignored`` (track, worker,
+gesture, command, why), ``safety`` (the governor's interventions when they change),
+``collision``. Ground truth (who a track really is, true distances) is used here only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from agribot.control.safety import SafeCommand, outline_distance
+from agribot.mission import Mission
+from agribot.perception.tracking import PersonTracker
+from agribot.sim.simulator import Simulator
+from behaviours.types import Decision, Goal, Mode, Snapshot
+
+
+@dataclass
+class Series:
+    """Per-tick columns (lists while running, numpy arrays after :meth:`Recorder.finish`)."""
+
+    t: list[float] = field(default_factory=list)
+    x: list[float] = field(default_factory=list)
+    y: list[float] = field(default_factory=list)
+    heading: list[float] = field(default_factory=list)
+    v: list[float] = field(default_factory=list)
+    w: list[float] = field(default_factory=list)
+    mode: list[str] = field(default_factory=list)
+    locked_worker: list[str] = field(default_factory=list)  # "" when nobody
+    distance: list[float] = field(default_factory=list)  # robot centre -> locked worker [m]
+    d_goal: list[float] = field(default_factory=list)  # NaN unless following
+    activity_true: list[str] = field(default_factory=list)
+    activity_seen: list[str] = field(default_factory=list)
+    min_gap: list[float] = field(default_factory=list)  # robot outline -> nearest person [m]
+    clearance: list[float] = field(default_factory=list)  # robot outline -> nearest solid box [m]
+    workers: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+
+
+class Recorder:
+    """Collects one run's series and events."""
+
+    def __init__(self, mission: Mission, sim: Simulator) -> None:
+        self.mission, self.sim = mission, sim
+        self.series = Series(workers={w.id: [] for w in mission.workers})
+        self.events: list[dict[str, Any]] = []
+        self._mode: Mode | None = None
+        self._safety: tuple[str, ...] = ()
+        self._colliding = False
+        self.nav_start: tuple[float, float] | None = None
+        self.accepted_from_others = 0  # commands obeyed from someone other than the lock owner
+        self._lock_owner = ""
+        self.wall_time = 0.0
+
+    def _worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
+        tr = tracker.tracks.get(track_id) if track_id is not None else None
+        if tr is None or tr.person < 0:
+            return ""
+        return self.mission.workers[tr.person].id
+
+    def tick(self, snap: Snapshot, mode: Mode, goal: Goal, decisions: list[Decision],
+             locked: int | None, safe: SafeCommand, tracker: PersonTracker) -> None:  # fmt: skip
+        """Record the tick at ``snap.t`` (before the simulator steps)."""
+        s, truth, m = self.series, self.sim.truth, self.mission
+        r = truth.robot
+        t = round(snap.t, 6)
+        locked_worker = self._worker_of(tracker, locked)
+        for d in decisions:
+            who = self._worker_of(tracker, d.track_id) if d.track_id >= 0 else ""
+            if d.command in ("lock", "unlock", "follow", "pause", "navigate", "return", "emergency_stop"):
+                kind = "command_accepted" if d.accepted else "command_ignored"
+                self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
+                                    "gesture": d.gesture, "command": d.command, "why": d.reason})  # fmt: skip
+                performer = self._performer(tracker, d.track_id)
+                if d.accepted and d.command == "lock":
+                    self._lock_owner = performer
+                elif d.accepted and performer != self._lock_owner:
+                    self.accepted_from_others += 1
+        if mode is not self._mode:
+            why = next((d.reason for d in reversed(decisions) if d.accepted), goal.reason)
+            self.events.append({"t": t, "type": "mode_change",
+                                "from": self._mode.value if self._mode else None,
+                                "to": mode.value, "why": why, "locked_worker": locked_worker})  # fmt: skip
+            self._mode = mode
+        if safe.interventions != self._safety:
+            if safe.interventions:
+                self.events.append({"t": t, "type": "safety", "rules": list(safe.interventions),
+                                    "mode": mode.value})  # fmt: skip
+            self._safety = safe.interventions
+
+        gaps = []
+        c, sn = math.cos(r.heading), math.sin(r.heading)
+        for w in truth.workers:
+            hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
+            s.workers[w.worker].append((float(hx), float(hy)))
+            dx, dy = hx - r.x, hy - r.y
+            gaps.append(outline_distance(c * dx + sn * dy, -sn * dx + c * dy,
+                                         m.robot.length, m.robot.width))  # fmt: skip
+        clearance = self.sim.robot_clearance()
+        colliding = clearance <= 0.0 or (bool(gaps) and min(gaps) <= 0.0)
+        if colliding and not self._colliding:
+            self.events.append({"t": t, "type": "collision", "clearance": round(clearance, 3),
+                                "min_gap": round(min(gaps), 3) if gaps else None})  # fmt: skip
+        self._colliding = colliding
+
+        idx = next((i for i, w in enumerate(m.workers) if w.id == locked_worker), None)
+        if idx is not None:
+            lw = truth.workers[idx]
+            hx, hy = (lw.joints[11, :2] + lw.joints[12, :2]) / 2.0
+            dist = math.hypot(hx - r.x, hy - r.y)
+            act = lw.activity
+        else:
+            dist, act = math.nan, ""
+        s.t.append(t)
+        s.x.append(r.x)
+        s.y.append(r.y)
+        s.heading.append(r.heading)
+        s.v.append(safe.v)
+        s.w.append(safe.w)
+        s.mode.append(mode.value)
+        s.locked_worker.append(locked_worker)
+        s.distance.append(dist)
+        s.d_goal.append(goal.d_goal if goal.kind == "follow" and goal.d_goal else math.nan)
+        s.activity_true.append(act)
+        s.activity_seen.append(snap.locked_activity or "")
+        s.min_gap.append(min(gaps) if gaps else math.inf)
+        s.clearance.append(clearance)
+
+    def _performer(self, tracker: PersonTracker, track_id: int) -> str:
+        """Who really made the gesture behind a command: the track's latest detection."""
+        tr = tracker.tracks.get(track_id)
+        if tr is None or tr.last_person < 0:
+            return ""
+        return self.mission.workers[tr.last_person].id
+
+    def finish(self) -> None:
+        """Freeze the series into numpy arrays."""
+        s = self.series
+        for name in ("t", "x", "y", "heading", "v", "w", "distance", "d_goal", "min_gap", "clearance"):
+            setattr(s, name, np.asarray(getattr(s, name), dtype=float))

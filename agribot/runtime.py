@@ -1,0 +1,248 @@
+"""The tick loop: sensors -> perception -> recognisers -> tree -> control -> safety -> actuator.
+
+One :class:`MissionRunner` runs one mission in the simulator on the mission clock (10 Hz by
+default, never sleeping). Each stage is a plain function or small object from its own
+module; this file only wires them in the order of design.md's data flow.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import py_trees
+
+from agribot.commands import CommandGateFilter
+from agribot.control.follow import FollowController
+from agribot.control.path import PathTracker
+from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
+from agribot.mission import Mission
+from agribot.navigation.localisation import Localiser, PoseEstimate
+from agribot.perception.geometry import following_point, keypoints_to_robot
+from agribot.perception.tracking import (
+    Observation,
+    PersonTracker,
+    TrackerConfig,
+    robot_to_world,
+    world_to_robot,
+)
+from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
+from agribot.report.recorder import Recorder
+from agribot.sim.activities import NEAR_ACTIVITIES
+from agribot.sim.simulator import SensorFrame, Simulator
+from behaviours.modes import TreeConfig
+from behaviours.tree import create_tree, snapshot_writer, tree_reader
+from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
+
+ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
+SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
+
+
+@dataclass(frozen=True)
+class TickTimes:
+    """Wall-clock cost of one tick's stages [s] (for ``agribot bench``)."""
+
+    sim: float
+    perception: float
+    recognisers: float
+    tree: float
+    control: float
+
+
+class MissionRunner:
+    """Runs a mission; ``gesture``/``activity`` override the mission's recogniser choice
+    (unit tests pass scripted fakes here)."""
+
+    def __init__(
+        self,
+        mission: Mission,
+        gesture: Recogniser | None = None,
+        activity: Recogniser | None = None,
+        profile: bool = False,
+    ) -> None:
+        py_trees.blackboard.Blackboard.clear()
+        self.mission = mission
+        self.sim = Simulator(mission)
+        m = mission
+        self.dt = m.tick
+        self.localiser = Localiser(m.robot.pose, m.navigation.gnss_sigma, m.navigation.odometry_sigma)
+        self.tracker = PersonTracker(TrackerConfig(lost_after=m.following.lost_after), m.tick)
+        rng = self.sim.rng_recognisers
+        self.gesture = gesture or build_recogniser(
+            m.recognisers.gesture, RecogniserContext("gesture", rng, self._truth("gesture"), m.tick))
+        self.activity = activity or build_recogniser(
+            m.recognisers.activity, RecogniserContext("activity", rng, self._truth("activity"), m.tick))
+        self.gate = CommandGateFilter(m.command_gate, m.command_map())
+        self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
+                                           safety=m.safety, navigation=m.navigation))  # fmt: skip
+        self.writer = snapshot_writer()
+        self.reader = tree_reader()
+        self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
+        self.path = PathTracker(m.navigation, m.robot.max_yaw_rate)
+        self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid)
+        self.recorder = Recorder(mission, self.sim)
+        cam = m.robot.camera
+        self._half_fov = math.atan2(cam.size[0] / 2.0, cam.fx)
+        self._resets = sorted(e.at for e in m.robot.operator if e.reset_estop)
+        self._activity: tuple[str, float] | None = None
+        self._last_frame_t = 0.0
+        self.profile = profile
+        self.times: list[TickTimes] = []
+
+    # ------------------------------------------------------------------ wiring helpers
+    def _truth(self, kind: str) -> Callable[[int, float], str | None]:
+        def truth(track_id: int, t: float) -> str | None:
+            tr = self.tracker.tracks.get(track_id)
+            if tr is None or tr.person < 0:
+                return None
+            return self.sim.workers[tr.person].label_at(t, kind)
+
+        return truth
+
+    def _in_view(self, pose: PoseEstimate) -> Callable[[np.ndarray], bool]:
+        cam = self.mission.robot.camera
+
+        def in_view(xy: np.ndarray) -> bool:
+            x, y = world_to_robot(xy, pose)
+            return cam.min_range + 0.5 < x < cam.max_range and abs(math.atan2(y, x)) < self._half_fov
+
+        return in_view
+
+    def _observations(self, frame: SensorFrame, pose: PoseEstimate) -> list[Observation]:
+        cam, method = self.mission.robot.camera, self.mission.perception.following_point
+        out = []
+        for det in frame.detections:
+            skel = keypoints_to_robot(det.keypoints, det.depth, cam)
+            point = following_point(skel, method)
+            if point is not None:
+                anchor = point[:2]
+            else:  # no hips/knees: associate by the visible joints, but drive to nothing
+                vis = skel[skel[:, 3] >= 0.3, :2]
+                if len(vis) == 0:
+                    continue
+                anchor = vis.mean(axis=0)
+            out.append(Observation(skel, point, robot_to_world(anchor, pose), det.person))
+        return out
+
+    # ------------------------------------------------------------------ the tick
+    def tick(self) -> SafeCommand:
+        """Run one tick at the simulator's current time and advance the simulator."""
+        clock = _Clock(self.profile)
+        m, t = self.mission, self.sim.t
+        frame = self.sim.sense()
+        clock.lap("sim")
+
+        self.localiser.predict(frame.odometry_v, frame.imu_heading, self.dt)
+        if frame.gnss is not None:
+            self.localiser.correct(frame.gnss)
+        pose = self.localiser.pose
+        obs = self._observations(frame, pose)
+        self._last_frame_t = frame.t
+        for tid in self.tracker.update(t, obs, self._in_view(pose)):
+            self.gesture.forget(tid)
+            self.activity.forget(tid)
+            self.gate.forget(tid)
+        clock.lap("perception")
+
+        locked = self.reader.locked_id if self.reader.exists("locked_id") else None
+        commands: list[CommandEvent] = []
+        for tr in self.tracker.confirmed():
+            if tr.last_seen != t:
+                continue
+            est = self.gesture.update(tr.id, t, tr.skeleton)
+            ev = self.gate.update(tr.id, est, t)
+            if ev is not None:
+                commands.append(ev)
+            if tr.id == locked:
+                a = self.activity.update(tr.id, t, tr.skeleton)
+                if a is not None:
+                    self._activity = (a.label, t)
+        if self._activity is not None and t - self._activity[1] > ACTIVITY_HOLD:
+            self._activity = None
+        clock.lap("recognisers")
+
+        people = []
+        for tr in self.tracker.confirmed():
+            if t - tr.last_seen <= SEEN_RECENTLY:
+                x, y = world_to_robot(tr.position, pose)
+                vx, vy = tr.velocity
+                c, s_ = math.cos(pose.heading), math.sin(pose.heading)
+                rng_ = max(math.hypot(x, y), 1e-6)
+                radial = ((c * vx + s_ * vy) * x + (-s_ * vx + c * vy) * y) / rng_
+                people.append(Person(tr.id, float(x), float(y), self.tracker.target_ok(tr.id, t),
+                                     float(radial)))  # fmt: skip
+        reset = bool(self._resets) and t + 1e-9 >= self._resets[0]
+        if reset:
+            self._resets.pop(0)
+        snap = Snapshot(
+            t=t, pose=(pose.x, pose.y, pose.heading), commands=tuple(commands),
+            people=tuple(people), locked_activity=self._activity[0] if self._activity else None,
+            known_tracks=frozenset(self.tracker.tracks),
+            track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
+            sites=self.sim.sites, target_site=m.target_site(), operator_reset=reset,
+            perception_age=t - self._last_frame_t,
+        )  # fmt: skip
+        self.writer.snapshot = snap
+        self.tree.tick()
+        mode: Mode = self.reader.mode
+        goal: Goal = self.reader.goal
+        clock.lap("tree")
+
+        v, w = self._control(goal, pose)
+        locked = self.reader.locked_id
+        near = snap.locked_activity in NEAR_ACTIVITIES and mode is Mode.FOLLOW
+        gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked) for p in people]
+        safe = self.governor.govern(
+            v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
+            estop=mode is Mode.ESTOP,
+        )  # fmt: skip
+        clock.lap("control")
+        self.recorder.tick(snap, mode, goal, self.reader.decisions, locked, safe, self.tracker)
+        self.recorder.nav_start = self.reader.nav_start
+        self.sim.step(safe.v, safe.w, self.dt)
+        if self.profile:
+            self.times.append(TickTimes(**clock.laps))
+        return safe
+
+    def _control(self, goal: Goal, pose: PoseEstimate) -> tuple[float, float]:
+        if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
+            v, w, _ = self.follow.command(goal.target[0], goal.target[1], goal.d_goal, self.dt,
+                                          goal.radial_speed)  # fmt: skip
+            return v, w
+        self.follow.reset()
+        if goal.kind == "navigate" and goal.path is not None:
+            v, w, _ = self.path.command(goal.path, pose)
+            return v, w
+        if goal.kind == "velocity":
+            return goal.v, goal.w
+        return 0.0, 0.0
+
+    def run(self, on_tick: Callable[[float], None] | None = None) -> Recorder:
+        """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars)."""
+        steps = int(round(self.mission.duration / self.dt))
+        for _ in range(steps):
+            self.tick()
+            if on_tick is not None:
+                on_tick(self.sim.t)
+        self.recorder.finish()
+        return self.recorder
+
+
+class _Clock:
+    """Stage timer that costs nothing when profiling is off."""
+
+    def __init__(self, on: bool) -> None:
+        import time
+
+        self.on = on
+        self._now = time.perf_counter
+        self._t = self._now() if on else 0.0
+        self.laps: dict[str, float] = {}
+
+    def lap(self, name: str) -> None:
+        if self.on:
+            now = self._now()
+            self.laps[name] = now - self._t
+            self._t = now

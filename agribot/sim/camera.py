@@ -1,0 +1,135 @@
+"""A simulated RGB-D camera with a pose estimator's imperfections.
+
+It emits what a 2D pose estimator plus an aligned depth image would: per detected person,
+17 keypoints (u, v, confidence) and the depth sampled at each keypoint -- never ground
+truth. Joints outside the image or beyond the sensing range are missing (confidence 0);
+joints whose sight line a crop row, obstacle or foliage box cuts get a low confidence, a
+noisier pixel and the depth of whatever is in front; random dropouts mimic estimator misses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agribot.mission import Camera, Perception
+from agribot.perception.geometry import keypoints_to_robot, robot_to_camera
+from agribot.sim.world import Occluders
+from agribot.skeleton import NUM_JOINTS
+
+VISIBLE_CONF = (0.93, 0.04)  # mean, sigma of a clearly visible joint's confidence
+OCCLUDED_CONF = (0.05, 0.45)  # uniform range for a hidden joint
+OCCLUDED_PIXEL_SIGMA = 6.0  # [px] an estimator's guess for a hidden joint
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One person as the pose estimator + depth camera report them.
+
+    ``keypoints`` (17, 3): u, v [px], confidence; NaN u, v for joints not in the image.
+    ``depth`` (17,) [m] sampled at each keypoint (NaN without a return).
+    ``person`` is the simulator's index of who this is: ground truth, for the recorder and
+    the oracle only.
+    """
+
+    keypoints: np.ndarray
+    depth: np.ndarray
+    person: int
+
+
+class RGBDCamera:
+    """The robot's camera: mounted at the robot's centre, ``camera.height`` up, pitched down."""
+
+    def __init__(self, camera: Camera, perception: Perception) -> None:
+        self.camera = camera
+        self.perception = perception
+
+    def observe(
+        self,
+        people_world: Sequence[np.ndarray],
+        robot_pose: tuple[float, float, float],
+        rng: np.random.Generator,
+        occluders: Occluders | None = None,
+    ) -> list[Detection]:
+        """Detect people whose joints (17, 3) in world coordinates are given.
+
+        ``robot_pose`` is (x, y, heading) [m, m, rad] in the world frame.
+        """
+        if not people_world:
+            return []
+        cam, per = self.camera, self.perception
+        x0, y0, yaw = robot_pose
+        pts = np.concatenate(people_world, axis=0)  # (P*17, 3)
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = pts[:, 0] - x0, pts[:, 1] - y0
+        robot = np.stack([c * dx + s * dy, -s * dx + c * dy, pts[:, 2]], axis=-1)
+        xyz = robot_to_camera(robot, cam)
+        z = xyz[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = cam.fx * xyz[:, 0] / z + cam.cx
+            v = cam.fy * xyz[:, 1] / z + cam.cy
+        w, h = cam.size
+        in_view = (z > cam.min_range) & (z < cam.max_range) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+
+        n = len(pts)
+        depth = z + rng.normal(0.0, 1.0, n) * per.depth_sigma * z * z
+        conf = np.clip(rng.normal(VISIBLE_CONF[0], VISIBLE_CONF[1], n), 0.5, 1.0)
+        sigma = np.full(n, per.pixel_sigma)
+        hidden = np.zeros(n, dtype=bool)
+        if occluders is not None and occluders.boxes:
+            frac = occluders.first_hit(np.array([x0, y0, cam.height]), pts)
+            hidden = np.isfinite(frac)
+            depth = np.where(hidden, frac * z, depth)  # the occluder's depth along the ray
+        dropped = rng.random(n) < per.joint_dropout
+        weak = hidden | dropped
+        conf = np.where(weak, rng.uniform(*OCCLUDED_CONF, n), conf)
+        sigma = np.where(weak, OCCLUDED_PIXEL_SIGMA + per.pixel_sigma, sigma)
+        u = u + rng.normal(0.0, 1.0, n) * sigma
+        v = v + rng.normal(0.0, 1.0, n) * sigma
+        u_ok = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        present = in_view & u_ok
+        conf = np.where(present, conf, 0.0)
+        u, v = np.where(present, u, np.nan), np.where(present, v, np.nan)
+        depth = np.where(present & (depth > 0), depth, np.nan)
+
+        detections = []
+        for p in range(len(people_world)):
+            sl = slice(p * NUM_JOINTS, (p + 1) * NUM_JOINTS)
+            if int((conf[sl] >= 0.5).sum()) < per.detection_min_joints:
+                continue
+            kp = np.stack([u[sl], v[sl], conf[sl]], axis=-1)
+            detections.append(Detection(keypoints=kp, depth=depth[sl].copy(), person=p))
+        return detections
+
+
+def view_through_camera(
+    joints_robot_frame: np.ndarray,
+    camera: Camera | None = None,
+    perception: Perception | None = None,
+    rng: np.random.Generator | None = None,
+    occluders: Occluders | None = None,
+) -> np.ndarray:
+    """A clip as a robot standing at the world origin, facing +x, perceives it.
+
+    ``joints_robot_frame`` (T, 17, 3) are true joint positions in the robot frame (x forward,
+    y left, z up) [m]. Returns (T, 17, 4) robot-frame skeleton frames after the camera,
+    the pose estimator's noise and deprojection; a frame where the person is not detected
+    is all missing (NaN, confidence 0). Occluder boxes are given in that same frame.
+    """
+    camera = camera or Camera()
+    perception = perception or Perception()
+    rng = rng if rng is not None else np.random.default_rng(0)
+    cam = RGBDCamera(camera, perception)
+    joints_robot_frame = np.asarray(joints_robot_frame, dtype=float)
+    if joints_robot_frame.ndim != 3 or joints_robot_frame.shape[1:] != (NUM_JOINTS, 3):
+        raise ValueError(f"expected joints of shape (T, 17, 3), got {joints_robot_frame.shape}")
+    out = np.full((len(joints_robot_frame), NUM_JOINTS, 4), np.nan)
+    out[..., 3] = 0.0
+    for t, joints in enumerate(joints_robot_frame):
+        dets = cam.observe([joints], (0.0, 0.0, 0.0), rng, occluders)
+        if dets:
+            out[t] = keypoints_to_robot(dets[0].keypoints, dets[0].depth, camera)
+    return out

@@ -1,0 +1,105 @@
+"""The simulator: field, robot, workers and sensors, stepped on the mission clock.
+
+Deterministic for a mission seed: every random stream is spawned from one
+``numpy.random.SeedSequence``. The simulator never sleeps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from agribot.mission import Mission
+from agribot.navigation.geodesy import LocalFrame
+from agribot.sim.camera import Detection, RGBDCamera
+from agribot.sim.robot import RobotState, SimRobot
+from agribot.sim.worker import WorkerActor, WorkerTruth
+from agribot.sim.world import Box, Occluders, boxes_from_world
+
+GNSS_PERIOD = 0.2  # [s] 5 Hz fixes
+IMU_SIGMA = 0.003  # [rad]
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """What the robot's sensors report at one tick (no ground truth in here)."""
+
+    t: float
+    detections: list[Detection]
+    odometry_v: float  # measured forward speed [m/s]
+    imu_heading: float  # [rad]
+    gnss: tuple[float, float] | None  # local (x, y) fix [m], None between fixes
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Ground truth at one tick, for the recorder, the oracle and the safety monitor."""
+
+    t: float
+    robot: RobotState
+    workers: list[WorkerTruth]
+
+
+class Simulator:
+    """Holds the world and advances it by ticks."""
+
+    def __init__(self, mission: Mission) -> None:
+        self.mission = mission
+        seq = np.random.SeedSequence(mission.seed)
+        s_cam, s_sensor, s_rec, *s_workers = seq.spawn(3 + len(mission.workers))
+        self.rng_camera = np.random.default_rng(s_cam)
+        self.rng_sensor = np.random.default_rng(s_sensor)
+        self.rng_recognisers = np.random.default_rng(s_rec)
+        self.boxes: list[Box] = boxes_from_world(mission.world)
+        self.occluders = Occluders(self.boxes)
+        self.solid = Occluders([b for b in self.boxes if b.solid])
+        self.robot = SimRobot(mission.robot)
+        self.camera = RGBDCamera(mission.robot.camera, mission.perception)
+        self.frame = LocalFrame(mission.world.origin.lat, mission.world.origin.lon)
+        self.sites: dict[str, tuple[float, float]] = {
+            name: self.frame.to_local(p.lat, p.lon) for name, p in mission.world.sites.items()
+        }
+        self.workers = [
+            WorkerActor(w, np.random.default_rng(s), self._robot_xy)
+            for w, s in zip(mission.workers, s_workers, strict=True)
+        ]
+        self.t = 0.0
+        self._next_gnss = 0.0
+        self.truth = self._truth()
+
+    def _robot_xy(self) -> tuple[float, float]:
+        return self.robot.state.x, self.robot.state.y
+
+    def _truth(self) -> Truth:
+        return Truth(self.t, self.robot.state, [w.step(self.t) for w in self.workers])
+
+    def sense(self) -> SensorFrame:
+        """Sensor readings at the current time."""
+        s = self.robot.state
+        people = [w.joints for w in self.truth.workers]
+        detections = self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders)
+        nav = self.mission.navigation
+        r = self.rng_sensor
+        v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
+        heading = s.heading + IMU_SIGMA * float(r.normal())
+        gnss = None
+        if self.t >= self._next_gnss - 1e-9:
+            self._next_gnss += GNSS_PERIOD
+            gnss = (s.x + nav.gnss_sigma * float(r.normal()), s.y + nav.gnss_sigma * float(r.normal()))
+        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss)
+
+    def step(self, v_cmd: float, w_cmd: float, dt: float) -> Truth:
+        """Apply the robot command for ``dt`` [s] and advance every worker."""
+        self.robot.step(v_cmd, w_cmd, dt)
+        self.t = round(self.t + dt, 9)
+        self.truth = self._truth()
+        return self.truth
+
+    def robot_clearance(self) -> float:
+        """Smallest distance [m] from the robot's outline to any solid box (negative: collision)."""
+        return self.solid.clearance(self.robot.footprint())
+
+    def worker_by_person(self, person: int) -> WorkerActor:
+        return self.workers[person]

@@ -1,0 +1,121 @@
+"""The field: crop rows, obstacles and foliage as oriented boxes, with ray and distance tests.
+
+World frame: x east, y north, z up [m], anchored at the mission's geodetic origin.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agribot.mission import World
+
+
+@dataclass(frozen=True)
+class Box:
+    """An oriented box on the ground: centre (cx, cy) [m], ``length`` along its own x axis,
+    ``width`` along its y, ``height`` [m], ``yaw`` [rad]. ``solid`` boxes block the robot and
+    people; non-solid ones (foliage) only hide what is behind them.
+    """
+
+    cx: float
+    cy: float
+    length: float
+    width: float
+    height: float
+    yaw: float = 0.0
+    solid: bool = True
+
+    def to_local(self, xy: np.ndarray) -> np.ndarray:
+        """World (N, 2) points -> the box's frame (N, 2)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        d = np.asarray(xy, dtype=float) - (self.cx, self.cy)
+        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+
+    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
+        """2D signed distance [m] from points (N, 2) to the footprint (negative inside)."""
+        local = np.abs(self.to_local(xy)) - (self.length / 2.0, self.width / 2.0)
+        outside = np.linalg.norm(np.maximum(local, 0.0), axis=-1)
+        inside = np.minimum(np.max(local, axis=-1), 0.0)
+        return outside + inside
+
+
+def boxes_from_world(world: World) -> list[Box]:
+    """Every crop row, obstacle and occlusion zone of a mission world as a :class:`Box`."""
+    boxes: list[Box] = []
+    for row in world.rows:
+        (x0, y0), (x1, y1) = row.start, row.to
+        boxes.append(
+            Box((x0 + x1) / 2, (y0 + y1) / 2, math.hypot(x1 - x0, y1 - y0),
+                row.width, row.height, math.atan2(y1 - y0, x1 - x0))
+        )  # fmt: skip
+    for ob in world.obstacles:
+        boxes.append(Box(ob.center[0], ob.center[1], ob.size[0], ob.size[1], ob.height,
+                         math.radians(ob.yaw_deg)))  # fmt: skip
+    for zone in world.occlusion_zones:
+        boxes.append(Box(zone.center[0], zone.center[1], zone.size[0], zone.size[1],
+                         zone.height, 0.0, solid=False))  # fmt: skip
+    return boxes
+
+
+class Occluders:
+    """Ray tests of camera -> joint sight lines against a set of boxes (vectorised)."""
+
+    def __init__(self, boxes: Sequence[Box]) -> None:
+        self.boxes = tuple(boxes)
+        n = len(self.boxes)
+        self._centre = np.array([(b.cx, b.cy) for b in self.boxes]).reshape(n, 2)
+        self._cos = np.array([math.cos(b.yaw) for b in self.boxes])
+        self._sin = np.array([math.sin(b.yaw) for b in self.boxes])
+        self._half = np.array([(b.length / 2, b.width / 2) for b in self.boxes]).reshape(n, 2)
+        self._height = np.array([b.height for b in self.boxes])
+
+    def first_hit(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Fraction along each ray origin -> point where the first box is entered.
+
+        ``origin`` (3,), ``points`` (N, 3) world [m]. Returns (N,) in [0, 1) for a ray that a
+        box cuts before it reaches its point, and ``inf`` for a clear line of sight.
+        """
+        points = np.asarray(points, dtype=float)
+        if not self.boxes or len(points) == 0:
+            return np.full(len(points), np.inf)
+        o = origin[None, :2] - self._centre  # (B, 2)
+        d = points[None, :, :2] - origin[None, None, :2]  # (1, N, 2)
+        c, s = self._cos[:, None], self._sin[:, None]
+        ox = c * o[:, 0:1] + s * o[:, 1:2]  # (B, 1)
+        oy = -s * o[:, 0:1] + c * o[:, 1:2]
+        dx = c * d[..., 0] + s * d[..., 1]  # (B, N)
+        dy = -s * d[..., 0] + c * d[..., 1]
+        dz = np.broadcast_to(points[None, :, 2] - origin[2], dx.shape)
+        oz = np.full_like(ox, origin[2])
+        enter = np.zeros(dx.shape)
+        leave = np.ones(dx.shape)
+        for o_, d_, lo, hi in (
+            (ox, dx, -self._half[:, 0:1], self._half[:, 0:1]),
+            (oy, dy, -self._half[:, 1:2], self._half[:, 1:2]),
+            (oz, dz, np.zeros_like(ox), self._height[:, None]),
+        ):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1 = (lo - o_) / d_
+                t2 = (hi - o_) / d_
+            parallel = np.abs(d_) < 1e-12
+            inside = (o_ >= lo) & (o_ <= hi)
+            t_lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+            t_hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+            enter = np.maximum(enter, t_lo)
+            leave = np.minimum(leave, t_hi)
+        hit = (enter < leave) & (enter < 0.999)
+        frac = np.where(hit, enter, np.inf)
+        return frac.min(axis=0)
+
+    def clearance(self, xy: np.ndarray, solid_only: bool = True) -> float:
+        """Smallest signed distance [m] from points (N, 2) to any (solid) box; inf if none."""
+        best = math.inf
+        for b in self.boxes:
+            if solid_only and not b.solid:
+                continue
+            best = min(best, float(b.signed_distance(xy).min()))
+        return best

@@ -1,0 +1,1 @@
+"""py_trees behaviours and the tree factory: agribot's mode machine."""

@@ -1,0 +1,67 @@
+"""The tree factory: agribot's mode machine as one py_trees tree.
+
+Shape (style.md: Nav2 follow_point, py_trees tutorial two): the arbiter applies this
+tick's commands, then a ``Selector(memory=False)`` ordered by priority -- emergency stop
+first -- picks the one mode action that writes the goal. A higher-priority mode pre-empts
+and terminates a running one on the very tick it becomes active.
+"""
+
+from __future__ import annotations
+
+import py_trees
+
+from behaviours import keys
+from behaviours.modes import (
+    EmergencyRetreat,
+    FollowTarget,
+    Halt,
+    HoldForWorker,
+    InMode,
+    ModeArbiter,
+    NavigateTo,
+    TreeConfig,
+)
+from behaviours.types import Mode
+
+
+def _mode(mode: Mode, *actions: py_trees.behaviour.Behaviour) -> py_trees.composites.Sequence:
+    return py_trees.composites.Sequence(mode.value, memory=False, children=[InMode(mode), *actions])
+
+
+def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviour:
+    """The root behaviour of the mode machine."""
+    config = config or TreeConfig()
+    follow = py_trees.composites.Selector("FollowOrHalt", memory=False, children=[
+        FollowTarget(config), Halt("target lost", name="HaltTargetLost")])  # fmt: skip
+    modes = py_trees.composites.Selector("Modes", memory=False, children=[
+        _mode(Mode.ESTOP, EmergencyRetreat(config)),
+        _mode(Mode.NAVIGATE, NavigateTo("site", config)),
+        _mode(Mode.RETURN, NavigateTo("nav_start", config)),
+        _mode(Mode.FOLLOW, follow),
+        _mode(Mode.PAUSE, Halt("following paused", name="HaltPaused")),
+        _mode(Mode.LOCKED, HoldForWorker(config)),
+        Halt("nobody locked", name="HaltIdle"),
+    ])  # fmt: skip
+    return py_trees.composites.Sequence("agribot", memory=False, children=[ModeArbiter(), modes])
+
+
+def create_tree(config: TreeConfig | None = None) -> py_trees.trees.BehaviourTree:
+    """A ready-to-tick tree; the caller writes ``/agribot/snapshot`` before each tick."""
+    tree = py_trees.trees.BehaviourTree(create_root(config))
+    tree.setup(timeout=1.0)
+    return tree
+
+
+def snapshot_writer() -> py_trees.blackboard.Client:
+    """The single writer of ``/agribot/snapshot`` (the runtime's perception side)."""
+    bb = py_trees.blackboard.Client(name="Perception", namespace=keys.NAMESPACE)
+    bb.register_key(key=keys.SNAPSHOT, access=py_trees.common.Access.WRITE)
+    return bb
+
+
+def tree_reader() -> py_trees.blackboard.Client:
+    """A read-only view of what the tree decided (mode, goal, decisions, lock)."""
+    bb = py_trees.blackboard.Client(name="Runtime", namespace=keys.NAMESPACE)
+    for k in (keys.MODE, keys.GOAL, keys.DECISIONS, keys.LOCKED_ID, keys.NAV_START):
+        bb.register_key(key=k, access=py_trees.common.Access.READ)
+    return bb

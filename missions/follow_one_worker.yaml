@@ -1,0 +1,42 @@
+# Seed 002 scenario 1: one worker locks the robot, has it follow, pauses it, calls it
+# again with "come", then unlocks it.
+name: follow_one_worker
+description: lock, follow, pause, come, unlock (seed 002 scenario 1)
+seed: 1
+duration: 70
+world:
+  size: [40, 12]
+  rows:
+    - {from: [0, 2], to: [40, 2], width: 0.8, height: 1.4}
+    - {from: [0, 5], to: [40, 5], width: 0.8, height: 1.4}
+robot:
+  pose: [1.0, 3.5, 0.0]
+workers:
+  - id: ana
+    height: 1.65
+    pose: [4.5, 3.5, 3.14159]          # facing the robot
+    script:
+      - {at: 2, gesture: left_hand_wave}   # lock
+      - {gesture: left_hand_come}          # follow
+      - {turn: 0}
+      - {walk_to: [14, 3.5], speed: 0.6}
+      - {turn: robot}
+      - {gesture: left_fist}               # pause
+      - {turn: 0}
+      - {walk_to: [20, 3.5], speed: 0.6}
+      - {turn: robot}
+      - {gesture: left_hand_come}          # follow again
+      - {turn: 0}
+      - {walk_to: [25, 3.5], speed: 0.6}
+      - {turn: robot}
+      - {gesture: left_hand_raise}         # unlock
+      - {stand: 10}
+recognisers: {gesture: oracle, activity: oracle}
+expect:
+  - {locked: ana, at: 6}
+  - {mode: follow, at: 12}
+  - {mode: pause, at: 35}
+  - {mode: idle, at: 68}
+  - {min_gap: 0.5}
+  - {no_collision: true}
+  - {ignored_commands_from_others: true}

@@ -1,0 +1,1 @@
+"""Torch networks (gesture LSTM, ST-GCN, STS-GCN), their training, evaluation and weights."""
