@@ -287,8 +287,10 @@ class Safety(Strict):
     min_gap: Pos_ = 0.5  # [m] robot front to a person's following point
     loading_gap: Pos_ = 0.4  # [m]
     hard_gap: Pos_ = 0.3  # [m]
+    perception_margin: NonNeg = 0.1  # [m] braking room kept for error in the tracked position
     near_radius: Pos_ = 1.5  # "near people" [m] from the robot front
     near_speed: Pos_ = 0.2  # seed 002 speed cap near people [m/s]
+    follow_near_speed: Pos_ = 0.5  # cap near the locked worker while following (seed 000 Fig. 8)
     obstacle_margin: NonNeg = 0.3  # "near obstacles" [m]
     stale_after: Pos_ = 0.3  # perception older than this stops the robot [s]
     estop_clearance: Pos_ = 1.5  # e-stop retreat restores this distance to people [m]

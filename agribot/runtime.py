@@ -81,7 +81,7 @@ class MissionRunner:
         self.reader = tree_reader()
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate)
-        self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid)
+        self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid, m.tick)
         self.recorder = Recorder(mission, self.sim)
         cam = m.robot.camera
         self._half_fov = math.atan2(cam.size[0] / 2.0, cam.fx)
@@ -193,7 +193,9 @@ class MissionRunner:
         v, w = self._control(goal, pose)
         locked = self.reader.locked_id
         near = snap.locked_activity in NEAR_ACTIVITIES and mode is Mode.FOLLOW
-        gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked) for p in people]
+        following = mode is Mode.FOLLOW
+        gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
+                          followed=following and p.track_id == locked) for p in people]  # fmt: skip
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP,

@@ -53,14 +53,15 @@ def pure_pursuit_omega(v: float, eta: float, x: float, y: float, kp: float,
                        eta_min: float = 0.05) -> float:  # fmt: skip
     """Seed 000 Eq 17: theta = atan(Y/X), omega = 2 (v / eta) sin(theta) [rad/s].
 
-    As eta -> 0 the ratio v/eta tends to the proportional gain (v ~ Kp eta), so below
-    ``eta_min`` [m] we use ``kp`` instead of dividing by a vanishing error. ``atan2`` keeps
-    the bearing right for targets beside or behind the robot; a target behind turns the
-    robot at the ratio's magnitude.
+    With Eq 16 alone v ~ Kp eta, so v/eta ~ Kp > 0. We keep that meaning under the guards:
+    the ratio is taken in magnitude (so a robot that reverses because it is too close, or
+    whose speed includes feed-forward, still turns *towards* the target), is at least Kp
+    (the eta -> 0 limit, so the robot keeps facing a worker who steps sideways) and at most
+    2 Kp. ``atan2`` keeps the bearing right for targets beside or behind the robot.
     """
     theta = math.atan2(y, x)
-    ratio = v / eta if abs(eta) >= eta_min else kp
-    ratio = abs(ratio) if abs(theta) > math.pi / 2 else ratio
+    ratio = abs(v / eta) if abs(eta) >= eta_min else kp
+    ratio = min(max(ratio, kp), 2.0 * kp)
     return 2.0 * ratio * math.sin(theta)
 
 
@@ -89,7 +90,7 @@ class FollowController:
         d = math.hypot(x, y)
         eta = d - d_goal
         v = self.pid.step(eta, dt)
-        if self.cfg.feedforward:
+        if self.cfg.feedforward and eta > 0.0:  # never feed forward when already too close
             v = min(max(v + max(radial_speed, 0.0), -self.max_reverse), self.max_speed)
         omega = pure_pursuit_omega(v, eta, x, y, self.cfg.kp)
         # Turn on the spot towards a target far off the heading rather than drive away.

@@ -1,9 +1,10 @@
 """The safety governor: the one choke point every motion command passes.
 
 The envelope (``mission.Safety``, README "Safety envelope"):
-- overall speed cap (the robot's ``max_speed``) and ``near_speed`` (seed 002: 0.2 m/s)
-  whenever a person is within ``near_radius`` of the robot front or a solid obstacle within
-  ``obstacle_margin``;
+- overall speed and turn-rate caps (the robot's limits) and ``near_speed`` (seed 002:
+  0.2 m/s) whenever a person is within ``near_radius`` of the robot's outline or a solid
+  obstacle within ``obstacle_margin``; for the locked worker the robot is following the cap
+  is ``follow_near_speed`` (0.5 m/s, seed 000 Fig. 8's approach before loading);
 - gaps, measured from the robot's outline to a person's following point: nothing may close
   a gap below ``min_gap`` (seed 002: 0.5 m) -- except the locked worker while near-following
   for loading, who may be approached to ``loading_gap`` (seed 000: 0.4 m); below
@@ -34,6 +35,7 @@ class PersonGap:
     x: float
     y: float
     loading_approach: bool = False
+    followed: bool = False  # the locked worker the robot is following
 
 
 @dataclass(frozen=True)
@@ -55,8 +57,8 @@ def outline_distance(x: float, y: float, length: float, width: float) -> float:
 class SafetyGovernor:
     """Applies the envelope to a desired (v, w)."""
 
-    def __init__(self, safety: Safety, robot: Robot, solid: Occluders) -> None:
-        self.safety, self.robot, self.solid = safety, robot, solid
+    def __init__(self, safety: Safety, robot: Robot, solid: Occluders, tick: float = 0.1) -> None:
+        self.safety, self.robot, self.solid, self.tick = safety, robot, solid, tick
         hl, hw = robot.length / 2.0, robot.width / 2.0
         xs = np.linspace(-hl, hl, 5)
         ys = np.linspace(-hw, hw, 3)
@@ -106,12 +108,20 @@ class SafetyGovernor:
             limit = s.loading_gap if p.loading_approach else s.min_gap
             closing = v * p.x > 0.0  # moving towards the side the person is on
             if gap < s.near_radius:
-                cap = min(cap, s.near_speed)
-            if closing and (gap <= limit or gap <= s.hard_gap):
-                why.append(f"gap {gap:.2f} m below {limit:.2f} m")
-                v = 0.0
+                cap = min(cap, s.follow_near_speed if p.followed else s.near_speed)
+            if closing:
+                # Braking envelope: the speed from which the robot still stops (at
+                # max_accel, one tick of latency) before the gap shrinks below the limit.
+                a, dt = r.max_accel, self.tick
+                room = max(gap - limit - s.perception_margin, 0.0)
+                v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * room)
+                if abs(v) > v_ok:
+                    why.append(f"gap {gap:.2f} m: approach limited to {limit:.2f} m")
+                    v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
         if self._clearance_after(pose, 0.0, 0.0) < s.obstacle_margin:
             cap = min(cap, s.near_speed)
+        if abs(w) > r.max_yaw_rate:
+            w = math.copysign(r.max_yaw_rate, w)
         if abs(v) > cap:
             why.append(f"speed capped at {cap:.1f} m/s")
             v = math.copysign(cap, v)

@@ -30,8 +30,8 @@ class TrackerConfig:
     """Gates [m], speeds [m/s] and lifetimes [s] of the tracker."""
 
     gate: float = 0.8  # association gate at zero elapsed time
-    gate_growth: float = 1.5  # the gate grows by this times the time since last seen
-    gate_max: float = 3.0
+    gate_growth: float = 1.4  # walking speed: the gate grows by this times the time unseen
+    gate_max: float = 25.0  # a person unseen for long may be anywhere they could have walked
     point_sigma: float = 0.06  # following-point measurement noise
     accel_sigma: float = 1.0  # white-noise acceleration of a walking person [m/s^2]
     outlier_sigmas: float = 4.0  # reject KF updates beyond this many innovation sigmas

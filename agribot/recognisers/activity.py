@@ -93,6 +93,9 @@ class NeuralActivityRecogniser:
 
 
 @register_recogniser("activity", "neural")
-def build_neural_activity(choice: RecogniserChoice, context: RecogniserContext) -> NeuralActivityRecogniser:
+def build_neural_activity(
+    choice: RecogniserChoice, context: RecogniserContext
+) -> NeuralActivityRecogniser:
     """Factory: the mission's ``weights`` file, else the shipped ``models/weights/activity.pt``."""
-    return NeuralActivityRecogniser.from_file(Path(choice.weights) if choice.weights else DEFAULT_WEIGHTS)
+    path = Path(choice.weights) if choice.weights else DEFAULT_WEIGHTS
+    return NeuralActivityRecogniser.from_file(path)

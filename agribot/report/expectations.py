@@ -36,21 +36,22 @@ def reached_time(rec: Recorder, xy: tuple[float, float], tolerance: float) -> fl
 def follow_errors(rec: Recorder, settle: float) -> dict[str, dict[str, float]]:
     """RMS of (true distance - d_goal) [m] per true activity while following, after settling.
 
-    Ticks within ``settle`` seconds of entering follow or of a change of the distance goal
-    are excluded: the controller is still converging there (seed 000 Fig. 8).
+    Ticks within ``settle`` seconds of entering follow, of a change of the distance goal or
+    of a change of the worker's activity are excluded: the controller is still converging
+    there (seed 000 Fig. 8).
     """
     s = rec.series
     following = np.isfinite(s.d_goal) & np.isfinite(s.distance)
     last_change = -math.inf
     keep = np.zeros(len(s.t), dtype=bool)
-    prev_goal = math.nan
+    prev_goal, prev_act = math.nan, ""
     for i in range(len(s.t)):
         if not following[i]:
             prev_goal = math.nan
             continue
-        if not math.isclose(s.d_goal[i], prev_goal):
+        if not math.isclose(s.d_goal[i], prev_goal) or s.activity_true[i] != prev_act:
             last_change = s.t[i]
-        prev_goal = s.d_goal[i]
+        prev_goal, prev_act = s.d_goal[i], s.activity_true[i]
         keep[i] = s.t[i] - last_change >= settle
     out: dict[str, dict[str, float]] = {}
     acts = np.asarray(s.activity_true)
