@@ -1,0 +1,37 @@
+# Seed 002 scenario 2: the locked worker sends the robot to a predefined site by GPS
+# (right-hand wave), walks over, and unlocks it there (left-hand raise).
+name: gps_navigate
+description: lock, navigate by GPS to a site, unlock on arrival
+seed: 5
+duration: 90
+world:
+  origin: {lat: 39.3621, lon: 22.9420}
+  size: [40, 20]
+  rows:
+    - {from: [8, 2], to: [36, 2], width: 0.8, height: 1.8}
+    - {from: [8, 12], to: [36, 12], width: 0.8, height: 1.8}
+  sites:
+    crate_stack: {lat: 39.3621630, lon: 22.9423133}   # (27.0, 7.0) m, between the rows
+robot:
+  pose: [3.0, 7.0, 0.0]
+navigation: {site: crate_stack}
+workers:
+  - id: ana
+    height: 1.70
+    pose: [6.5, 8.5, 3.14159]
+    script:
+      - {at: 2, gesture: left_hand_wave}        # lock
+      - {gesture: right_hand_wave}              # navigate to crate_stack
+      - {stand: 3}
+      - {walk_to: [22, 9.0], speed: 0.9}
+      - {turn: robot}
+      - {at: 45, gesture: left_hand_raise}      # unlock, once the robot has arrived and turned
+      - {stand: 30}
+recognisers: {gesture: oracle, activity: oracle}
+expect:
+  - {locked: ana, at: 5}
+  - {mode: navigate, at: 10}
+  - {reached: crate_stack, within: 50}
+  - {mode: idle, at: 85}
+  - {min_gap: 0.5}
+  - {no_collision: true}

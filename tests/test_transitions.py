@@ -1,0 +1,139 @@
+"""The mode machine, ticked with fake command events: every mode x command x who."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from agribot.mission import COMMANDS
+from behaviours.transitions import next_mode
+from behaviours.tree import create_tree, snapshot_writer, tree_reader
+from behaviours.types import CommandEvent, Mode, Person, Snapshot
+
+LOCKED, OTHER = 1, 2
+SETUP: dict[Mode, list[str]] = {  # commands from the locked worker that reach each mode
+    Mode.IDLE: [],
+    Mode.LOCKED: ["lock"],
+    Mode.FOLLOW: ["lock", "follow"],
+    Mode.PAUSE: ["lock", "follow", "pause"],
+    Mode.NAVIGATE: ["lock", "navigate"],
+    Mode.RETURN: ["lock", "navigate", "return"],
+    Mode.ESTOP: ["lock", "emergency_stop"],
+}
+
+
+class Harness:
+    """A tree and a clock; ``send`` ticks once with one command from one track."""
+
+    def __init__(self) -> None:
+        self.tree = create_tree()
+        self.writer, self.reader = snapshot_writer(), tree_reader()
+        self.t = 0.0
+        self.pose = (0.0, 0.0, 0.0)
+
+    def send(self, track: int | None, command: str | None, reset: bool = False) -> None:
+        cmds = () if command is None else (CommandEvent(track, "g", command, self.t, 0.95),)  # type: ignore[arg-type]
+        people = (Person(LOCKED, 3.0, 0.0, True), Person(OTHER, 3.0, 1.5, True))
+        self.writer.snapshot = Snapshot(
+            t=self.t, pose=self.pose, commands=cmds, people=people,
+            known_tracks=frozenset({LOCKED, OTHER}), sites={"site": (20.0, 0.0)},
+            target_site="site", operator_reset=reset,
+        )  # fmt: skip
+        self.tree.tick()
+        self.t += 0.1
+
+    @property
+    def mode(self) -> Mode:
+        return self.reader.mode
+
+
+def reach(mode: Mode) -> Harness:
+    h = Harness()
+    for c in SETUP[mode]:
+        h.send(LOCKED, c)
+        h.pose = (h.pose[0] + 5.0, 0.0, 0.0)  # the robot drives on, away from nav_start
+    assert h.mode is mode
+    return h
+
+
+@pytest.mark.parametrize(("mode", "command"), list(itertools.product(SETUP, COMMANDS)))
+def test_command_from_locked_worker_follows_the_table(mode: Mode, command: str) -> None:
+    h = reach(mode)
+    h.send(LOCKED, command)
+    if mode is Mode.IDLE:
+        expected = Mode.LOCKED if command == "lock" else Mode.IDLE
+    elif command == "return" and "navigate" not in SETUP[mode]:
+        expected = mode  # nowhere to return to before navigation ever started
+    else:
+        expected = next_mode(mode, command) or mode
+    assert h.mode is expected
+
+
+@pytest.mark.parametrize(("mode", "command"), list(itertools.product(SETUP, COMMANDS)))
+def test_command_from_another_person_never_changes_the_mode(mode: Mode, command: str) -> None:
+    if mode is Mode.IDLE:
+        pytest.skip("while nobody is locked, anyone may lock: covered below")
+    h = reach(mode)
+    h.send(OTHER, command)
+    assert h.mode is mode
+    assert h.reader.locked_id == LOCKED
+    assert not h.reader.decisions[-1].accepted
+
+
+def test_lock_locks_the_person_who_waved() -> None:
+    h = Harness()
+    h.send(OTHER, "lock")
+    assert h.mode is Mode.LOCKED and h.reader.locked_id == OTHER
+
+
+def test_unlock_releases_and_another_worker_can_lock() -> None:
+    h = reach(Mode.FOLLOW)
+    h.send(LOCKED, "unlock")
+    assert h.mode is Mode.IDLE and h.reader.locked_id is None
+    h.send(OTHER, "lock")
+    assert h.reader.locked_id == OTHER
+
+
+def test_emergency_stop_latches_until_the_operator_reset() -> None:
+    h = reach(Mode.ESTOP)
+    for c in COMMANDS:
+        h.send(LOCKED, c)
+        assert h.mode is Mode.ESTOP
+    h.send(None, None, reset=True)
+    assert h.mode is Mode.IDLE
+
+
+def test_emergency_stop_preempts_navigation_on_the_same_tick() -> None:
+    h = reach(Mode.NAVIGATE)
+    assert h.reader.goal.kind == "navigate"
+    h.send(LOCKED, "emergency_stop")
+    assert h.mode is Mode.ESTOP
+    assert h.reader.goal.kind in ("stop", "velocity")
+    assert h.tree.tip().name == "EmergencyRetreat"
+
+
+def test_follow_halts_when_the_target_is_lost() -> None:
+    h = reach(Mode.FOLLOW)
+    h.writer.snapshot = Snapshot(t=h.t, pose=(0.0, 0.0, 0.0), people=(Person(LOCKED, 3.0, 0.0, False),),
+                                 known_tracks=frozenset({LOCKED}))  # fmt: skip
+    h.tree.tick()
+    assert h.reader.goal.kind == "stop" and h.reader.goal.reason == "target lost"
+
+
+def test_follow_distance_switches_with_activity() -> None:
+    h = reach(Mode.FOLLOW)
+    for activity, d_goal in (("harvest_crouch", 2.0), ("loading", 1.0), ("transition", 1.0), (None, 2.0)):
+        h.writer.snapshot = Snapshot(t=h.t, pose=(0.0, 0.0, 0.0), people=(Person(LOCKED, 3.0, 0.0, True),),
+                                     known_tracks=frozenset({LOCKED}), locked_activity=activity)  # fmt: skip
+        h.tree.tick()
+        assert h.reader.goal.kind == "follow"
+        assert h.reader.goal.d_goal == pytest.approx(d_goal)
+
+
+def test_return_records_where_navigation_began() -> None:
+    h = reach(Mode.LOCKED)
+    h.send(LOCKED, "return")
+    assert h.mode is Mode.LOCKED  # nothing to return to yet
+    h.send(LOCKED, "navigate")
+    assert h.reader.nav_start == (5.0, 0.0)
