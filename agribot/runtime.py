@@ -223,7 +223,7 @@ class MissionRunner:
 
     def run(self, on_tick: Callable[[float], None] | None = None) -> Recorder:
         """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars)."""
-        steps = int(round(self.mission.duration / self.dt))
+        steps = round(self.mission.duration / self.dt)
         for _ in range(steps):
             self.tick()
             if on_tick is not None:

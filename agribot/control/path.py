@@ -55,7 +55,8 @@ class PathTracker:
         speed = self.cfg.cruise_speed
         if goal_dist < self.cfg.approach_radius:
             frac = goal_dist / self.cfg.approach_radius
-            speed = max(self.cfg.approach_speed * 0.5, min(speed, self.cfg.approach_speed + frac * (speed - self.cfg.approach_speed)))
+            slow = self.cfg.approach_speed
+            speed = max(slow * 0.5, min(speed, slow + frac * (speed - slow)))
         if abs(alpha) > math.radians(50):  # turn in place first
             return 0.0, math.copysign(self.max_yaw_rate * 0.8, alpha), goal_dist
         curvature = 2.0 * math.sin(alpha) / ld

@@ -125,8 +125,9 @@ class SafetyGovernor:
         if abs(v) > cap:
             why.append(f"speed capped at {cap:.1f} m/s")
             v = math.copysign(cap, v)
-        if (v != 0.0 or w != 0.0) and self._clearance_after(pose, v, w) <= 0.02:
-            if self._clearance_after(pose, v, w) < self._clearance_after(pose, 0.0, 0.0):
-                why.append("obstacle ahead")
-                v, w = 0.0, 0.0
+        moving = v != 0.0 or w != 0.0
+        after = self._clearance_after(pose, v, w) if moving else math.inf
+        if after <= 0.02 and after < self._clearance_after(pose, 0.0, 0.0):
+            why.append("obstacle ahead")
+            v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))
