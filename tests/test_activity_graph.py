@@ -29,9 +29,7 @@ def bones_plus_self() -> np.ndarray:
     return a
 
 
-@pytest.mark.parametrize(
-    ("name", "k"), [("spatial", 3), ("distance", 2), ("arm_body", 2), ("arm_body_distance", 4)]
-)
+@pytest.mark.parametrize(("name", "k"), [("spatial", 3), ("distance", 2), ("arm_body", 2), ("arm_body_distance", 4)])
 def test_every_strategy_partitions_the_one_hop_neighbourhood(name: str, k: int) -> None:
     a = adjacency_stack(name, normalise=False)
     assert a.shape == (k, NUM_JOINTS, NUM_JOINTS)

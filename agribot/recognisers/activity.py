@@ -93,9 +93,7 @@ class NeuralActivityRecogniser:
 
 
 @register_recogniser("activity", "neural")
-def build_neural_activity(
-    choice: RecogniserChoice, context: RecogniserContext
-) -> NeuralActivityRecogniser:
+def build_neural_activity(choice: RecogniserChoice, context: RecogniserContext) -> NeuralActivityRecogniser:
     """Factory: the mission's ``weights`` file, else the shipped ``models/weights/activity.pt``."""
     path = Path(choice.weights) if choice.weights else DEFAULT_WEIGHTS
     return NeuralActivityRecogniser.from_file(path)

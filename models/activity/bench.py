@@ -69,9 +69,7 @@ def measure(repeats: int = 300) -> list[dict]:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        frames = simulate_sequence(
-            make_subjects([900])[0], np.random.default_rng(0), cycles=1
-        ).frames
+        frames = simulate_sequence(make_subjects([900])[0], np.random.default_rng(0), cycles=1).frames
         rec = NeuralActivityRecogniser.from_file(DEFAULT_WEIGHTS)
         shipped_gflop = forward_gflop(rec.model)  # type: ignore[arg-type]
         p50, p99 = _percentiles(time_updates(rec, frames, repeats))

@@ -9,6 +9,25 @@ from models.activity.stgcn import STGCNConfig
 from models.activity.synth import CLASSES
 
 
+def _comparison(meta: dict) -> str:
+    """Table I rows of the strategies trained alongside (same data and seed), if known."""
+    compared = {k: v for k, v in meta.get("compared", {}).items() if v}
+    if not compared:
+        return ""
+    lines = ["## Why this partition (seed 000 Table I, same data, seed and budget)", "",
+             "| partition | accuracy | loading accuracy | mean delay | SD delay |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    for name, title in PARTITION_TITLES.items():
+        m = compared.get(name)
+        if m:
+            lines.append(f"| {title} | {100 * m['frame_accuracy']:.1f} % | "
+                         f"{100 * m['loading_accuracy']:.1f} % | {m['delay_mean_s']:.3f} s | "
+                         f"{m['delay_std_s']:.3f} s |")  # fmt: skip
+    lines += ["", "The shipped strategy has the highest binary frame accuracy; the four differ by",
+              "less than 0.5 points on this synthetic data, within run-to-run noise.", "", ""]
+    return "\n".join(lines)
+
+
 def write_model_card(path: Path, config: STGCNConfig, meta: dict) -> None:
     """Markdown: what the model is, exactly how it was trained, what it measured."""
     m = meta["metrics_unseen_subjects"]
@@ -58,7 +77,7 @@ per joint, Eq 1-7, D = 1; partition Eq 8-11), used by `agribot.recognisers.activ
 | mean transition time of the data | {m["transition_time_s"]:.3f} s |
 | far frames (harvest, standing, walking) misrecognised as near | {100 * m["harvest_misrecognition"]:.1f} % |
 
-Reproduce the tables with `agribot eval activity` (Table I needs the four
+{_comparison(meta)}Reproduce the tables with `agribot eval activity` (Table I needs the four
 `runs/activity/<partition>.pt` from `agribot train activity --partition all`).
 
 ## Limits

@@ -48,8 +48,7 @@ def load_checkpoint(path: Path | str, classes: tuple[str, ...] | None = None) ->
         raise WeightsError(f"activity weights {path}: not an {FORMAT} checkpoint")
     if classes is not None and tuple(ckpt.get("classes", ())) != tuple(classes):
         raise WeightsError(
-            f"activity weights {path}: classes {ckpt.get('classes')} do not match the "
-            f"expected {list(classes)}"
+            f"activity weights {path}: classes {ckpt.get('classes')} do not match the expected {list(classes)}"
         )
     try:
         config = STGCNConfig.from_dict(ckpt["config"])

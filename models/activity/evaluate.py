@@ -143,7 +143,7 @@ def table_iii(weights: list[Path], data: DataSpec, console: Console, seen: int =
     for path in weights:
         rows, label = _cross_subject_rows(path, data, seen)
         for k, r in enumerate(rows):
-            table.add_row(label if k == 0 else "", f"subject {r['subject']} ({r['kind']})",
+            table.add_row(label if k == 0 else "", f"S{r['subject']} ({r['kind']})",
                           _pct(r["frame_accuracy"]), _pct(r["loading_accuracy"]),
                           f"{r['delay_mean_s']:.3f}", f"{r['transition_time_s']:.3f}")  # fmt: skip
         unseen = [r for r in rows if r["kind"] == "unseen"]
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     """CLI entry; returns an exit status."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
     torch.set_num_threads(args.threads)
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 150)
     result: dict[str, object] = {}
     try:
         if args.utd_mhad:

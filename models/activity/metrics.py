@@ -129,9 +129,7 @@ def harvest_following_failure_rate(
     return failures / int(far.sum())
 
 
-def _event_windows(
-    true: list[str], times: np.ndarray, loading_starts: Iterable[float]
-) -> list[tuple[int, int, int]]:
+def _event_windows(true: list[str], times: np.ndarray, loading_starts: Iterable[float]) -> list[tuple[int, int, int]]:
     """(event start, loading start, event end) frame indices for each loading start time."""
     arr = np.asarray(true, dtype=object)
     t_near = near_mask(true)

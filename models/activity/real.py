@@ -47,9 +47,7 @@ def robot_frames(rec: Recording) -> np.ndarray:
     return frames
 
 
-def stream_labels(
-    rec: NeuralActivityRecogniser, times: np.ndarray, frames: np.ndarray
-) -> list[str]:
+def stream_labels(rec: NeuralActivityRecogniser, times: np.ndarray, frames: np.ndarray) -> list[str]:
     """Labels of the streaming recogniser at every frame (None -> "none")."""
     rec.forget(0)
     out = []

@@ -190,9 +190,7 @@ def simulate_sequence(subject: Subject, rng: np.random.Generator, cycles: int = 
     return Sequence(subject.id, frames, labels, np.arange(n) * dt, distance, posture)
 
 
-def make_dataset(
-    subjects: list[Subject], sequences_per_subject: int, seed: int, cycles: int = 3
-) -> list[Sequence]:
+def make_dataset(subjects: list[Subject], sequences_per_subject: int, seed: int, cycles: int = 3) -> list[Sequence]:
     """``sequences_per_subject`` sequences for every subject, reproducible from ``seed``."""
     out = []
     for subject in subjects:

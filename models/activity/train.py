@@ -138,8 +138,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="also write models/weights/activity.pt and its model card",
     )
-    p.add_argument("--ship-from", type=Path, default=None,
-                   help="ship an already trained runs/activity/<partition>.pt (no training)")
+    p.add_argument(
+        "--ship-from",
+        type=Path,
+        default=None,
+        help="ship an already trained runs/activity/<partition>.pt (no training)",
+    )
     p.add_argument("--ship-path", type=Path, default=SHIPPED, help=argparse.SUPPRESS)
     return p.parse_args(argv)
 
@@ -152,6 +156,14 @@ def ship(run: Path, target: Path) -> int:
 
     model, ckpt = load_checkpoint(run, CLASSES)
     meta = {**ckpt["meta"], "shipped_with": f"agribot train activity --ship-from {run}"}
+    siblings = {}  # the other strategies trained alongside, for the card's comparison
+    for other in sorted(run.parent.glob("*.pt")):
+        try:
+            _, oc = load_checkpoint(other, CLASSES)
+        except Exception:  # a stray or stale file does not block shipping
+            continue
+        siblings[oc["config"]["partition"]] = oc["meta"].get("metrics_unseen_subjects")
+    meta["compared"] = siblings
     save_checkpoint(model, CLASSES, target, meta)
     write_model_card(target.with_suffix(".md"), model.config, meta)
     print(f"shipped {run} as {target} (+ model card {target.with_suffix('.md').name})")

@@ -84,9 +84,7 @@ def train_and_test(partition: str, data: tuple, epochs: int, seed: int = 0) -> t
         order = rng.permutation(len(train_y))
         for i in range(0, len(order), batch):
             rows = order[i : i + batch]
-            x = torch.from_numpy(
-                normalise_windows(np.stack([augment(train_x[r], rng) for r in rows]))
-            )
+            x = torch.from_numpy(normalise_windows(np.stack([augment(train_x[r], rng) for r in rows])))
             loss = loss_fn(model(x), torch.from_numpy(train_y[rows]))
             opt.zero_grad()
             loss.backward()
@@ -94,9 +92,7 @@ def train_and_test(partition: str, data: tuple, epochs: int, seed: int = 0) -> t
             sched.step()
     model.eval()
     with torch.no_grad():
-        x = torch.from_numpy(
-            normalise_windows(np.stack([resample(c, CLIP_FRAMES) for c in test_x]))
-        )
+        x = torch.from_numpy(normalise_windows(np.stack([resample(c, CLIP_FRAMES) for c in test_x])))
         pred = model(x).argmax(1).numpy()
     return float((pred == test_y).mean()), time.perf_counter() - t0
 
