@@ -128,18 +128,6 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
-class InMode(py_trees.behaviour.Behaviour):
-    """Condition: SUCCESS while the mode is ``mode``."""
-
-    def __init__(self, mode: Mode) -> None:
-        super().__init__(f"In{mode.name.title().replace('_', '')}?")
-        self.mode = mode
-        self.bb = _client(self, (keys.MODE,))
-
-    def update(self) -> Status:
-        return Status.SUCCESS if self.bb.mode is self.mode else Status.FAILURE
-
-
 class Halt(py_trees.behaviour.Behaviour):
     """Action: stop the robot, saying why."""
 

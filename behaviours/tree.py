@@ -16,7 +16,6 @@ from behaviours.modes import (
     FollowTarget,
     Halt,
     HoldForWorker,
-    InMode,
     ModeArbiter,
     NavigateTo,
     TreeConfig,
@@ -24,8 +23,12 @@ from behaviours.modes import (
 from behaviours.types import Mode
 
 
-def _mode(mode: Mode, *actions: py_trees.behaviour.Behaviour) -> py_trees.composites.Sequence:
-    return py_trees.composites.Sequence(mode.value, memory=False, children=[InMode(mode), *actions])
+def _mode(mode: Mode, action: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour:
+    """``action`` guarded by "the mode is ``mode``", re-checked every tick (EternalGuard), so a
+    mode change pre-empts and terminates the running action."""
+    bb = py_trees.blackboard.Client(name=f"In{mode.name.title()}?", namespace=keys.NAMESPACE)
+    bb.register_key(key=keys.MODE, access=py_trees.common.Access.READ)
+    return py_trees.decorators.EternalGuard(mode.value, action, condition=lambda: bb.mode is mode)
 
 
 def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviour:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot.mission import Robot, Safety
+from agribot.sim.robot import outline_points
 from agribot.sim.world import Occluders
 
 LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
@@ -59,25 +60,23 @@ class SafetyGovernor:
 
     def __init__(self, safety: Safety, robot: Robot, solid: Occluders, tick: float = 0.1) -> None:
         self.safety, self.robot, self.solid, self.tick = safety, robot, solid, tick
-        hl, hw = robot.length / 2.0, robot.width / 2.0
-        xs = np.linspace(-hl, hl, 5)
-        ys = np.linspace(-hw, hw, 3)
-        self._outline = np.concatenate([
-            np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
-            np.stack([np.full_like(ys, hl), ys], 1), np.stack([np.full_like(ys, -hl), ys], 1),
-        ])  # fmt: skip
+        self._outline = outline_points(robot.length, robot.width)
 
-    def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float) -> float:
-        if not self.solid.boxes:
-            return math.inf
+    def _outline_at(self, pose: tuple[float, float, float], v: float, w: float) -> np.ndarray:
+        """The robot outline (N, 2) after ``LOOKAHEAD`` seconds of (v, w) from ``pose``."""
         x, y, h = pose
         h2 = h + w * LOOKAHEAD
         x2 = x + v * LOOKAHEAD * math.cos(h + 0.5 * w * LOOKAHEAD)
         y2 = y + v * LOOKAHEAD * math.sin(h + 0.5 * w * LOOKAHEAD)
         c, s = math.cos(h2), math.sin(h2)
-        pts = np.stack([x2 + c * self._outline[:, 0] - s * self._outline[:, 1],
-                        y2 + s * self._outline[:, 0] + c * self._outline[:, 1]], 1)  # fmt: skip
-        return self.solid.clearance(pts)
+        o = self._outline
+        return np.stack([x2 + c * o[:, 0] - s * o[:, 1], y2 + s * o[:, 0] + c * o[:, 1]], 1)
+
+    def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float) -> float:
+        """Clearance [m] of the outline to solid boxes after half a second of (v, w)."""
+        if not self.solid.boxes:
+            return math.inf
+        return self.solid.clearance(self._outline_at(pose, v, w))
 
     def govern(
         self,
@@ -118,7 +117,8 @@ class SafetyGovernor:
                 if abs(v) > v_ok:
                     why.append(f"gap {gap:.2f} m: approach limited to {limit:.2f} m")
                     v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
-        if self._clearance_after(pose, 0.0, 0.0) < s.obstacle_margin:
+        here = self._clearance_after(pose, 0.0, 0.0)
+        if here < s.obstacle_margin:
             cap = min(cap, s.near_speed)
         if abs(w) > r.max_yaw_rate:
             w = math.copysign(r.max_yaw_rate, w)
@@ -127,7 +127,7 @@ class SafetyGovernor:
             v = math.copysign(cap, v)
         moving = v != 0.0 or w != 0.0
         after = self._clearance_after(pose, v, w) if moving else math.inf
-        if after <= 0.02 and after < self._clearance_after(pose, 0.0, 0.0):
+        if after <= 0.02 and after < here:
             why.append("obstacle ahead")
             v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))

@@ -149,24 +149,30 @@ def two_link_ik(
     """Middle and end joint of a two-link chain reaching for ``target``.
 
     The reach is clamped to what the links allow; the middle joint bends towards ``pole``
-    (a direction). Returns ``(middle, end)``, each shape (3,) [m].
+    (a direction). Returns ``(middle, end)``, each shape (3,) [m]. Written on plain floats:
+    it runs four times per person per tick, where numpy's per-call overhead dominates.
     """
-    delta = target - root
-    dist = float(np.linalg.norm(delta))
+    rx, ry, rz = float(root[0]), float(root[1]), float(root[2])
+    dx, dy, dz = float(target[0]) - rx, float(target[1]) - ry, float(target[2]) - rz
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     lo, hi = abs(l1 - l2) + 1e-4, (l1 + l2) * 0.999
     if dist < 1e-9:
-        delta, dist = np.array([0.0, 0.0, -1.0]), lo
-    u = delta / dist
+        dx, dy, dz, dist = 0.0, 0.0, -1.0, 1.0
+    ux, uy, uz = dx / dist, dy / dist, dz / dist
     d = min(max(dist, lo), hi)
     a = (l1 * l1 - l2 * l2 + d * d) / (2.0 * d)
     h = math.sqrt(max(l1 * l1 - a * a, 0.0))
-    perp = pole - float(pole @ u) * u
-    n = float(np.linalg.norm(perp))
-    if n < 1e-9:  # pole parallel to the reach: pick any perpendicular
-        perp = np.cross(u, np.array([0.0, 1.0, 0.0]))
-        n = float(np.linalg.norm(perp)) or 1.0
-    middle = root + a * u + h * (perp / n)
-    return middle, root + d * u
+    px, py, pz = float(pole[0]), float(pole[1]), float(pole[2])
+    dot = px * ux + py * uy + pz * uz
+    qx, qy, qz = px - dot * ux, py - dot * uy, pz - dot * uz
+    n = math.sqrt(qx * qx + qy * qy + qz * qz)
+    if n < 1e-9:  # pole parallel to the reach: any perpendicular (u x y-axis)
+        qx, qy, qz = -uz, 0.0, ux
+        n = math.sqrt(qx * qx + qz * qz) or 1.0
+    k = h / n
+    middle = np.array([rx + a * ux + k * qx, ry + a * uy + k * qy, rz + a * uz + k * qz])
+    end = np.array([rx + d * ux, ry + d * uy, rz + d * uz])
+    return middle, end
 
 
 @dataclass(frozen=True)

@@ -75,20 +75,21 @@ class RGBDCamera:
         in_view = (z > cam.min_range) & (z < cam.max_range) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
 
         n = len(pts)
-        depth = z + rng.normal(0.0, 1.0, n) * per.depth_sigma * z * z
-        conf = np.clip(rng.normal(VISIBLE_CONF[0], VISIBLE_CONF[1], n), 0.5, 1.0)
-        sigma = np.full(n, per.pixel_sigma)
-        hidden = np.zeros(n, dtype=bool)
+        gauss = rng.standard_normal((4, n))  # depth, confidence, u, v
+        unif = rng.random((2, n))  # dropout, weak-joint confidence
+        depth = z + gauss[0] * per.depth_sigma * z * z
+        conf = np.clip(VISIBLE_CONF[0] + VISIBLE_CONF[1] * gauss[1], 0.5, 1.0)
+        weak = unif[0] < per.joint_dropout
         if occluders is not None and occluders.boxes:
             frac = occluders.first_hit(np.array([x0, y0, cam.height]), pts)
             hidden = np.isfinite(frac)
             depth = np.where(hidden, frac * z, depth)  # the occluder's depth along the ray
-        dropped = rng.random(n) < per.joint_dropout
-        weak = hidden | dropped
-        conf = np.where(weak, rng.uniform(*OCCLUDED_CONF, n), conf)
-        sigma = np.where(weak, OCCLUDED_PIXEL_SIGMA + per.pixel_sigma, sigma)
-        u = u + rng.normal(0.0, 1.0, n) * sigma
-        v = v + rng.normal(0.0, 1.0, n) * sigma
+            weak |= hidden
+        lo, hi = OCCLUDED_CONF
+        conf = np.where(weak, lo + (hi - lo) * unif[1], conf)
+        sigma = np.where(weak, OCCLUDED_PIXEL_SIGMA + per.pixel_sigma, per.pixel_sigma)
+        u = u + gauss[2] * sigma
+        v = v + gauss[3] * sigma
         u_ok = (u >= 0) & (u < w) & (v >= 0) & (v < h)
         present = in_view & u_ok
         conf = np.where(present, conf, 0.0)

@@ -28,6 +28,7 @@ class SimRobot:
         self.spec = spec
         x, y, h = spec.pose
         self.state = RobotState(x, y, h, 0.0, 0.0)
+        self._outline = outline_points(spec.length, spec.width)
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> RobotState:
         """Apply a command for ``dt`` [s]; returns the new true state."""
@@ -44,18 +45,22 @@ class SimRobot:
         self.state = RobotState(x, y, heading, v, w)
         return self.state
 
-    def footprint(self, state: RobotState | None = None, samples: int = 3) -> np.ndarray:
+    def footprint(self, state: RobotState | None = None) -> np.ndarray:
         """Points on the outline of the robot's rectangle in the world frame, shape (N, 2)."""
         s = state or self.state
-        half_l, half_w = self.spec.length / 2.0, self.spec.width / 2.0
-        xs = np.linspace(-half_l, half_l, samples + 2)
-        ys = np.linspace(-half_w, half_w, samples)
-        local = np.concatenate([
-            np.stack([xs, np.full_like(xs, half_w)], 1),
-            np.stack([xs, np.full_like(xs, -half_w)], 1),
-            np.stack([np.full_like(ys, half_l), ys], 1),
-            np.stack([np.full_like(ys, -half_l), ys], 1),
-        ])  # fmt: skip
+        local = self._outline
         c, sn = math.cos(s.heading), math.sin(s.heading)
-        return np.stack([s.x + c * local[:, 0] - sn * local[:, 1],
-                         s.y + sn * local[:, 0] + c * local[:, 1]], 1)  # fmt: skip
+        return np.stack([s.x + c * local[:, 0] - sn * local[:, 1], s.y + sn * local[:, 0] + c * local[:, 1]], 1)
+
+
+def outline_points(length: float, width: float, samples: int = 3) -> np.ndarray:
+    """Points on a length x width rectangle centred at the origin (x forward), shape (N, 2)."""
+    half_l, half_w = length / 2.0, width / 2.0
+    xs = np.linspace(-half_l, half_l, samples + 2)
+    ys = np.linspace(-half_w, half_w, samples)
+    return np.concatenate([
+        np.stack([xs, np.full_like(xs, half_w)], 1),
+        np.stack([xs, np.full_like(xs, -half_w)], 1),
+        np.stack([np.full_like(ys, half_l), ys], 1),
+        np.stack([np.full_like(ys, -half_l), ys], 1),
+    ])  # fmt: skip

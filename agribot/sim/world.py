@@ -72,6 +72,7 @@ class Occluders:
         self._sin = np.array([math.sin(b.yaw) for b in self.boxes])
         self._half = np.array([(b.length / 2, b.width / 2) for b in self.boxes]).reshape(n, 2)
         self._height = np.array([b.height for b in self.boxes])
+        self._solid = np.array([b.solid for b in self.boxes], dtype=bool)
 
     def first_hit(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Fraction along each ray origin -> point where the first box is entered.
@@ -85,37 +86,43 @@ class Occluders:
         o = origin[None, :2] - self._centre  # (B, 2)
         d = points[None, :, :2] - origin[None, None, :2]  # (1, N, 2)
         c, s = self._cos[:, None], self._sin[:, None]
-        ox = c * o[:, 0:1] + s * o[:, 1:2]  # (B, 1)
-        oy = -s * o[:, 0:1] + c * o[:, 1:2]
-        dx = c * d[..., 0] + s * d[..., 1]  # (B, N)
-        dy = -s * d[..., 0] + c * d[..., 1]
-        dz = np.broadcast_to(points[None, :, 2] - origin[2], dx.shape)
-        oz = np.full_like(ox, origin[2])
-        enter = np.zeros(dx.shape)
-        leave = np.ones(dx.shape)
-        for o_, d_, lo, hi in (
-            (ox, dx, -self._half[:, 0:1], self._half[:, 0:1]),
-            (oy, dy, -self._half[:, 1:2], self._half[:, 1:2]),
-            (oz, dz, np.zeros_like(ox), self._height[:, None]),
-        ):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t1 = (lo - o_) / d_
-                t2 = (hi - o_) / d_
-            parallel = np.abs(d_) < 1e-12
-            inside = (o_ >= lo) & (o_ <= hi)
-            t_lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
-            t_hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
-            enter = np.maximum(enter, t_lo)
-            leave = np.minimum(leave, t_hi)
+        nb, npt = len(self.boxes), len(points)
+        # Slab test on all three axes at once: arrays shaped (3, B, N).
+        o3 = np.empty((3, nb, 1))
+        o3[0] = c * o[:, 0:1] + s * o[:, 1:2]
+        o3[1] = -s * o[:, 0:1] + c * o[:, 1:2]
+        o3[2] = origin[2]
+        d3 = np.empty((3, nb, npt))
+        d3[0] = c * d[..., 0] + s * d[..., 1]
+        d3[1] = -s * d[..., 0] + c * d[..., 1]
+        d3[2] = points[None, :, 2] - origin[2]
+        lo3 = np.stack([-self._half[:, 0:1], -self._half[:, 1:2], np.zeros((nb, 1))])
+        hi3 = np.stack([self._half[:, 0:1], self._half[:, 1:2], self._height[:, None]])
+        parallel = np.abs(d3) < 1e-12
+        safe = np.where(parallel, 1.0, d3)
+        t1, t2 = (lo3 - o3) / safe, (hi3 - o3) / safe
+        inside = (o3 >= lo3) & (o3 <= hi3)
+        t_lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+        t_hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+        enter = np.maximum(t_lo.max(axis=0), 0.0)
+        leave = np.minimum(t_hi.min(axis=0), 1.0)
         hit = (enter < leave) & (enter < 0.999)
         frac = np.where(hit, enter, np.inf)
         return frac.min(axis=0)
 
     def clearance(self, xy: np.ndarray, solid_only: bool = True) -> float:
-        """Smallest signed distance [m] from points (N, 2) to any (solid) box; inf if none."""
-        best = math.inf
-        for b in self.boxes:
-            if solid_only and not b.solid:
-                continue
-            best = min(best, float(b.signed_distance(xy).min()))
-        return best
+        """Smallest signed distance [m] from points (N, 2) to any (solid) box; inf if none.
+
+        Vectorised over boxes and points: one pass of array operations whatever their count.
+        """
+        sel = self._solid if solid_only else np.ones(len(self.boxes), dtype=bool)
+        if not sel.any():
+            return math.inf
+        xy = np.asarray(xy, dtype=float)
+        d = xy[None, :, :] - self._centre[sel, None, :]  # (B, N, 2)
+        c, s = self._cos[sel, None], self._sin[sel, None]
+        lx = np.abs(c * d[..., 0] + s * d[..., 1]) - self._half[sel, 0:1]
+        ly = np.abs(-s * d[..., 0] + c * d[..., 1]) - self._half[sel, 1:2]
+        outside = np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0))
+        inside = np.minimum(np.maximum(lx, ly), 0.0)
+        return float((outside + inside).min())
