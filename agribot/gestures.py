@@ -31,7 +31,9 @@ class GestureStyle:
 
     ``tempo`` scales the gesture's nominal frequency (1.0 nominal), ``amplitude`` its
     excursion, ``hand_height`` shifts the hand up or down [m], ``phase`` [rad] offsets the
-    oscillation and ``tremor`` [m] adds small hand jitter amplitude.
+    oscillation, ``tremor`` [m] adds small hand jitter amplitude and ``reach`` (a fraction
+    of the arm length) brings a waving hand forward towards the camera and down towards
+    shoulder height, as many real people wave (UTD-MHAD a3 "right hand wave").
     """
 
     tempo: float = 1.0
@@ -39,6 +41,7 @@ class GestureStyle:
     hand_height: float = 0.0
     phase: float = 0.0
     tremor: float = 0.0
+    reach: float = 0.0
 
 
 def sample_gesture_style(
@@ -48,15 +51,19 @@ def sample_gesture_style(
 
     ``tempo``, ``amplitude`` and ``hand_height`` [m] are the person's own biases (1, 1, 0 for
     an average person); the repetition varies tempo ×0.6-1.7 (log-normal, σ 0.25),
-    amplitude ×0.6-1.4, hand height by σ 6 cm, and adds a random phase and tremor up to 1 cm.
-    Real people differ in speed, height and amplitude by large factors (design.md).
+    amplitude ×0.6-1.6, hand height by σ 6 cm, a forward reach of 0-0.5 arm lengths
+    (a third of repetitions keep the hand in the body plane), and adds a random phase and
+    tremor up to 1 cm. Real people differ in speed, height and amplitude by large factors
+    (design.md); the reach follows the real UTD-MHAD waves (hand about shoulder height and
+    0.6 arm lengths forward).
     """
     return GestureStyle(
-        tempo=float(np.clip(tempo * np.exp(rng.normal(0.0, 0.25)), 0.6, 1.7)),
-        amplitude=float(np.clip(amplitude * rng.uniform(0.6, 1.4), 0.45, 1.6)),
+        tempo=float(np.clip(tempo * np.exp(rng.normal(0.0, 0.25)), 0.55, 1.7)),
+        amplitude=float(np.clip(amplitude * rng.uniform(0.6, 1.6), 0.45, 1.9)),
         hand_height=float(hand_height + rng.normal(0.0, 0.06)),
         phase=float(rng.uniform(0.0, 2.0 * math.pi)),
         tremor=float(rng.uniform(0.0, 0.01)),
+        reach=float(0.0 if rng.random() < 0.33 else rng.uniform(0.0, 0.5)),
     )
 
 
@@ -108,20 +115,29 @@ def _mirror(v: Vec3 | None) -> Vec3 | None:
 
 
 def _wave_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
-    """A hand at or above the head swinging side to side at about 2.2 Hz (left side +y)."""
+    """A hand at or above the head swinging side to side at about 2 Hz (left side +y).
+
+    ``style.reach`` moves the hand forward and down to about shoulder height (an arm held
+    out towards the camera), the other common way of waving.
+    """
     a = d.arm_length
-    side = 0.22 * a + 0.16 * a * style.amplitude * _osc(t, 2.2, style)
-    up = 0.72 * a + style.hand_height + 0.03 * a * _osc(t, 4.4, style)
-    return (0.12 * a, side, up)
+    side = 0.22 * a + 0.16 * a * style.amplitude * _osc(t, 2.0, style)
+    up = (0.72 - 1.3 * style.reach) * a + style.hand_height + 0.03 * a * _osc(t, 4.0, style)
+    return ((0.12 + style.reach) * a, side, up)
 
 
 def _come_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
-    """Beckoning: the forearm swings towards the chest at about 1.4 Hz, hand in front."""
+    """Beckoning: the forearm swings up towards the body about the elbow at about 1.4 Hz.
+
+    The upper arm points forward and down, the elbow stays in front of the trunk, and the
+    forearm sweeps from pointing forward (-10°) up towards the chest and face (about +60°,
+    scaled by ``style.amplitude``), so the hand travels an arc in front of the chest.
+    """
     a = d.arm_length
     s = 0.5 * (1.0 + _osc(t, 1.4, style))  # 0 .. 1
-    forward = 0.30 * a + 0.32 * a * style.amplitude * s
-    up = -0.30 * a + style.hand_height + 0.12 * a * s
-    return (forward, -0.12 * a, up)
+    elbow = (0.25 * a + style.reach * 0.3 * a, -0.08 * a, -0.42 * a + style.hand_height)
+    phi = math.radians(-10.0 + 70.0 * min(style.amplitude, 1.4) * s)
+    return (elbow[0] + d.forearm * math.cos(phi), elbow[1], elbow[2] + d.forearm * math.sin(phi))
 
 
 def _fist_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:

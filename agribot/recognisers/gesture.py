@@ -1,0 +1,138 @@
+"""The streaming neural gesture recogniser (seed 002): per-person ring buffer -> LSTM at 10 Hz.
+
+Each tracked person keeps the last ``HISTORY_S`` seconds of robot-frame skeleton frames.
+At most every ``1 / RATE_HZ`` seconds the 1 s movement window is resampled to 10 Hz,
+turned into the seed-002 angle features (:mod:`models.gesture.features`) and classified by
+the shipped LSTM (``models/weights/gesture.pt``, or ``RecogniserChoice.weights``).
+
+Output labels are gesture-vocabulary names (``"left_hand_wave"``, ``"standing"``, ...).
+``None`` means no opinion: less than a full window of history yet, or a window in which any
+shoulder, elbow or wrist is missing too often to read a gesture (then no gesture can ever
+become a command).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from agribot.gestures import GESTURES
+from agribot.mission import RecogniserChoice
+from agribot.recognisers.base import Estimate, RecogniserContext, register_recogniser
+from agribot.skeleton import NUM_JOINTS
+from models.gesture.features import (
+    RATE_HZ,
+    WINDOW_S,
+    WINDOW_SAMPLES,
+    SkeletonShapeError,
+    arms_readable,
+    resample_window,
+    window_features,
+)
+from models.gesture.lstm import GestureModel, load_model
+
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
+HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
+SMOOTHING = 1  # windows averaged per estimate (measured by `agribot eval gesture`)
+_EPS = 1e-6
+
+
+@dataclass
+class _Track:
+    times: deque[float] = field(default_factory=lambda: deque(maxlen=256))
+    frames: deque[np.ndarray] = field(default_factory=lambda: deque(maxlen=256))
+    last_eval: float = -math.inf
+    last: Estimate | None = None
+    probs: deque[np.ndarray] = field(default_factory=lambda: deque(maxlen=8))
+
+
+class NeuralGestureRecogniser:
+    """Seed-002 LSTM gesture recogniser behind the :class:`Recogniser` protocol.
+
+    ``weights``: a file written by ``agribot train gesture`` (default: the shipped one).
+    Loading fails with :class:`models.gesture.lstm.GestureWeightsError` naming the file when
+    it is missing, corrupt, or has classes that are not registered gestures.
+    ``smoothing``: the estimate is the mean class probability of the last ``smoothing``
+    consecutive windows (1: no smoothing); a window without an opinion restarts the mean.
+    """
+
+    def __init__(self, weights: str | os.PathLike[str] | None = None, smoothing: int = SMOOTHING) -> None:
+        if smoothing < 1:
+            raise ValueError(f"smoothing must be >= 1 window, got {smoothing}")
+        self.smoothing = smoothing
+        self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
+        self.model: GestureModel = load_model(self.weights, known_classes=set(GESTURES))
+        self.classes = self.model.classes
+        self._classify = self.model.streaming()
+        self._tracks: dict[int, _Track] = {}
+
+    def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate | None:
+        """Take person ``track_id``'s frame at time ``t`` [s]; return the current estimate.
+
+        ``skeleton``: (17, 4) robot-frame x, y, z [m], confidence. Raises
+        :class:`SkeletonShapeError` (a ``ValueError``) for any other shape or a non-finite
+        ``t``. A time earlier than the track's last frame restarts the track's history.
+        """
+        frame = np.asarray(skeleton, dtype=np.float64)
+        if frame.shape != (NUM_JOINTS, 4):
+            raise SkeletonShapeError(
+                f"gesture recogniser: skeleton for track {track_id} must have shape (17, 4) "
+                f"(COCO-17 x, y, z, confidence in the robot frame), got {frame.shape}"
+            )
+        if not math.isfinite(t):
+            raise SkeletonShapeError(f"gesture recogniser: time must be finite, got {t}")
+        track = self._tracks.get(track_id)
+        if track is None or (track.times and t < track.times[-1] - _EPS):
+            track = self._tracks[track_id] = _Track()
+        track.times.append(float(t))
+        track.frames.append(frame)
+        while track.times and track.times[0] < t - HISTORY_S:
+            track.times.popleft()
+            track.frames.popleft()
+        if t - track.last_eval < 1.0 / RATE_HZ - _EPS:
+            return track.last
+        track.last_eval = t
+        track.last = self._estimate(track, t)
+        return track.last
+
+    def _estimate(self, track: _Track, t: float) -> Estimate | None:
+        if t - track.times[0] < WINDOW_S - 1.0 / RATE_HZ - 0.05:
+            track.probs.clear()
+            return None  # not a full window of history yet
+        window = self._window(track, t)[None]
+        if not bool(arms_readable(window)[0]):
+            track.probs.clear()
+            return None
+        track.probs.append(self._classify(window_features(window)))
+        recent = list(track.probs)[-self.smoothing:]
+        probs = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
+        k = int(np.argmax(probs))
+        return Estimate(self.classes[k], float(probs[k]), float(t))
+
+    @staticmethod
+    def _window(track: _Track, t: float) -> np.ndarray:
+        """The (T, 17, 4) window ending at ``t``; frames already on the 10 Hz grid are used
+        as they are (the runtime's case), anything else is resampled."""
+        n = WINDOW_SAMPLES
+        if len(track.times) >= n:
+            last = [track.times[-n + k] for k in range(n)]
+            grid = t - (n - 1 - np.arange(n)) / RATE_HZ
+            if np.allclose(last, grid, atol=1e-6, rtol=0.0):
+                return np.stack([track.frames[-n + k] for k in range(n)])
+        return resample_window(np.fromiter(track.times, float), np.stack(track.frames), t)
+
+    def forget(self, track_id: int) -> None:
+        """Drop the ring buffer of a track that ended."""
+        self._tracks.pop(track_id, None)
+
+
+@register_recogniser("gesture", "neural")
+def build_neural_gesture(choice: RecogniserChoice, context: RecogniserContext) -> NeuralGestureRecogniser:
+    """Factory for missions: ``recognisers: {gesture: neural}`` (optionally ``weights:``)."""
+    del context  # the neural recogniser needs no ground truth and no randomness
+    return NeuralGestureRecogniser(choice.weights)

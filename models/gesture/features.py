@@ -1,0 +1,308 @@
+"""Gesture features: seed 002 §2.2.2 relative arm angles over a 1 s window, plus extras.
+
+Pipeline for one person: skeleton frames (17, 4) in the robot frame, stamped in seconds ->
+:func:`resample_window` (the 1 s movement window at ``RATE_HZ``) -> :func:`fill_gaps`
+(per-joint linear interpolation across missing samples) -> :func:`window_features`
+(per-sample features). Everything is vectorised over a leading batch axis.
+
+Body frame per sample (mirror-aware: COCO left is the person's own left, whatever way the
+person faces the camera): ``down`` = neck -> pelvis (the axial torso; straight down when both
+hips are hidden), ``left`` = right shoulder -> left shoulder made orthogonal to ``down``,
+``fwd`` = left x up. An arm's ``out`` is ``left`` for the left arm and ``-left`` for the right.
+
+Seed 002 Fig. 4 names eight angles without formulas; ours, per arm (radians):
+
+- torso ξ/ο: upper arm (shoulder -> elbow) against the torso ``down`` axis (arm elevation);
+- shoulder κ/λ: upper arm against the shoulder line towards the neck;
+- elbow θ/φ: interior elbow angle, upper arm against forearm (π = straight arm);
+- chest μ/ν: shoulder -> wrist against the chest normal ``fwd`` (hand in front vs at the side).
+
+Extras (``FEATURE_SETS["full"]``; measured by ``agribot eval gesture``'s ablation):
+
+- the wrist in the body frame (fwd, out, up) / arm length;
+- the wrist and elbow in the *view plane* (the plane facing the camera: horizontal
+  perpendicular to the line of sight, and vertical) / arm length. Depth noise grows with
+  distance squared (000 Eq 12 deprojection of a noisy depth), so at 5-10 m the 3D angles are
+  noisy while the view plane stays accurate to a few centimetres;
+- time derivatives of all the arm features above (angular and hand velocity) [1/s];
+- whole body: body-centre speed across and along the line of sight [m/s] (a least-squares
+  slope over the window, so depth noise averages out), torso pitch, knee angles, ankle
+  spread across the view and in height / trunk length, and the fraction of leg joints seen.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from agribot.skeleton import NUM_JOINTS, Joint
+
+WINDOW_S = 1.0  # seed 002 t_movement [s]
+RATE_HZ = 10.0  # the runtime's tick rate; the window is resampled to it [Hz]
+WINDOW_SAMPLES = round(WINDOW_S * RATE_HZ)  # T
+MIN_JOINT_CONFIDENCE = 0.5  # below this a joint counts as missing (occluded, dropped)
+MIN_ARM_VISIBLE = 0.6  # fraction of window samples each arm joint must be seen in
+MAX_GAP_S = 0.25  # a window sample farther than this from any frame is missing [s]
+
+#: Joints a gesture cannot be read without: both shoulders, elbows and wrists.
+ARM_CHAIN: tuple[int, ...] = (
+    Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW,
+    Joint.RIGHT_ELBOW, Joint.LEFT_WRIST, Joint.RIGHT_WRIST,
+)  # fmt: skip
+LEG_JOINTS: tuple[int, ...] = (
+    Joint.LEFT_KNEE, Joint.RIGHT_KNEE, Joint.LEFT_ANKLE, Joint.RIGHT_ANKLE,
+)  # fmt: skip
+
+_ARM_NAMES = (
+    "torso", "shoulder", "elbow", "chest",
+    "wrist_fwd", "wrist_out", "wrist_up",
+    "view_wrist_out", "view_wrist_up", "view_elbow_out", "view_elbow_up",
+)  # fmt: skip
+_BODY_NAMES = (
+    "speed_across", "speed_along", "torso_pitch", "knee_left", "knee_right",
+    "ankle_spread", "ankle_lift", "legs_seen",
+)  # fmt: skip
+FEATURE_NAMES: tuple[str, ...] = (
+    *(f"{s}_{n}" for s in ("left", "right") for n in _ARM_NAMES),
+    *(f"d_{s}_{n}" for s in ("left", "right") for n in _ARM_NAMES),
+    *_BODY_NAMES,
+)
+NUM_FEATURES = len(FEATURE_NAMES)
+
+#: Named subsets of the feature columns: the seed's eight angles, or everything.
+FEATURE_SETS: dict[str, tuple[int, ...]] = {
+    "seed": tuple(
+        FEATURE_NAMES.index(f"{s}_{n}")
+        for s in ("left", "right")
+        for n in ("torso", "shoulder", "elbow", "chest")
+    ),
+    "full": tuple(range(NUM_FEATURES)),
+}
+
+
+class SkeletonShapeError(ValueError):
+    """A skeleton frame or window of the wrong shape."""
+
+
+def check_window(window: np.ndarray) -> np.ndarray:
+    """Validate a batch of windows. Shape: (N, T, 17, 4) -> float64 copy-free view."""
+    window = np.asarray(window, dtype=np.float64)
+    if window.ndim != 4 or window.shape[2:] != (NUM_JOINTS, 4):
+        raise SkeletonShapeError(
+            f"gesture windows must have shape (N, T, 17, 4) = x, y, z, confidence per joint, "
+            f"got {window.shape}"
+        )
+    return window
+
+
+def resample_window(times: np.ndarray, frames: np.ndarray, t_end: float) -> np.ndarray:
+    """The 1 s window ending at ``t_end`` [s], resampled to ``RATE_HZ``.
+
+    ``times`` (N,) increasing [s], ``frames`` (N, 17, 4). Each sample takes the linear blend of
+    the two frames around it per joint (only the seen one, if one is missing); a sample
+    farther than ``MAX_GAP_S`` from both is missing. Returns (T, 17, 4).
+    """
+    times = np.asarray(times, dtype=np.float64)
+    frames = np.asarray(frames, dtype=np.float64)
+    T = WINDOW_SAMPLES
+    tau = t_end - (T - 1 - np.arange(T)) / RATE_HZ
+    hi = np.clip(np.searchsorted(times, tau, side="left"), 0, len(times) - 1)
+    lo = np.clip(hi - 1, 0, len(times) - 1)
+    t_lo, t_hi = times[lo], times[hi]
+    span = np.where(t_hi > t_lo, t_hi - t_lo, 1.0)
+    w = np.clip((tau - t_lo) / span, 0.0, 1.0)[:, None]  # weight of the later frame
+    f_lo, f_hi = frames[lo], frames[hi]  # (T, 17, 4)
+    ok_lo = (f_lo[..., 3] >= MIN_JOINT_CONFIDENCE) & np.isfinite(f_lo[..., :3]).all(-1)
+    ok_hi = (f_hi[..., 3] >= MIN_JOINT_CONFIDENCE) & np.isfinite(f_hi[..., :3]).all(-1)
+    ok_lo &= (np.abs(tau - t_lo) <= MAX_GAP_S)[:, None]
+    ok_hi &= (np.abs(tau - t_hi) <= MAX_GAP_S)[:, None]
+    w = np.where(ok_lo & ok_hi, w, np.where(ok_hi, 1.0, 0.0))
+    out = np.where(ok_lo[..., None], f_lo, 0.0) * (1.0 - w[..., None])
+    out += np.where(ok_hi[..., None], f_hi, 0.0) * w[..., None]
+    seen = ok_lo | ok_hi
+    out[~seen] = np.nan
+    out[..., 3] = np.where(seen, out[..., 3], 0.0)
+    return out
+
+
+def joint_visibility(window: np.ndarray) -> np.ndarray:
+    """Which joints are usable per sample. Shape (N, T, 17, 4) -> (N, T, 17) bool."""
+    return (window[..., 3] >= MIN_JOINT_CONFIDENCE) & np.isfinite(window[..., :3]).all(-1)
+
+
+def arms_readable(window: np.ndarray) -> np.ndarray:
+    """Whether each window shows every arm joint often enough to read a gesture. (N,) bool."""
+    vis = joint_visibility(check_window(window))[..., list(ARM_CHAIN)]  # (N, T, 6)
+    return (vis.mean(axis=1) >= MIN_ARM_VISIBLE).all(axis=1)
+
+
+def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interpolate each joint linearly over the samples it is missing in.
+
+    Shape: (N, T, 17, 4) -> (xyz (N, T, 17, 3), seen (N, T, 17) bool). Leading and trailing
+    gaps copy the nearest seen sample; a joint never seen stays NaN.
+    """
+    vis = joint_visibility(window)
+    xyz = np.where(vis[..., None], window[..., :3], np.nan)
+    T = xyz.shape[1]
+    idx = np.arange(T)[None, :, None]
+    prev = np.maximum.accumulate(np.where(vis, idx, -1), axis=1)
+    nxt = np.flip(np.minimum.accumulate(np.flip(np.where(vis, idx, T), axis=1), axis=1), axis=1)
+    has_prev, has_next = prev >= 0, nxt < T
+    p = np.clip(prev, 0, T - 1)
+    n = np.clip(nxt, 0, T - 1)
+    x_prev = np.take_along_axis(xyz, p[..., None], axis=1)
+    x_next = np.take_along_axis(xyz, n[..., None], axis=1)
+    span = np.where(n > p, n - p, 1)
+    w = np.clip((idx - p) / span, 0.0, 1.0)[..., None]
+    both = (has_prev & has_next)[..., None]
+    filled = np.where(both, x_prev + w * (x_next - x_prev),
+                      np.where(has_prev[..., None], x_prev, x_next))  # fmt: skip
+    return np.where(vis[..., None], xyz, filled), vis
+
+
+_reduce = np.add.reduce  # np.sum's wrapper costs more than the sum for these tiny arrays
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(_reduce(v * v, axis=-1))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = _norm(v)[..., None]
+    return v / np.where(n > 1e-9, n, np.nan)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (np.cross is slow for tiny arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _finite_mean(v: np.ndarray, axis: int) -> np.ndarray:
+    """Mean over ``axis`` of the finite entries; NaN where there are none."""
+    ok = np.isfinite(v)
+    n = _reduce(ok, axis=axis)
+    total = _reduce(np.where(ok, v, 0.0), axis=axis)
+    return np.where(n > 0, total / np.maximum(n, 1), np.nan)
+
+
+def _time_derivative(v: np.ndarray) -> np.ndarray:
+    """d/dt along axis 1 at ``RATE_HZ`` (central inside, one-sided at the ends) [1/s]."""
+    d = np.empty_like(v)
+    d[:, 1:-1] = 0.5 * (v[:, 2:] - v[:, :-2])
+    d[:, 0] = v[:, 1] - v[:, 0]
+    d[:, -1] = v[:, -1] - v[:, -2]
+    return d * RATE_HZ
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle between vectors [rad], NaN if either is zero."""
+    den = _norm(a) * _norm(b)
+    cos = _reduce(a * b, axis=-1) / np.where(den > 1e-12, den, np.nan)
+    return np.arccos(np.minimum(np.maximum(cos, -1.0), 1.0))
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return _reduce(a * b, axis=-1)
+
+
+def window_features(window: np.ndarray) -> np.ndarray:
+    """Per-sample features of each window (module docstring).
+
+    Shape: (N, T, 17, 4) robot-frame windows at ``RATE_HZ`` -> (N, T, NUM_FEATURES), finite.
+    Windows whose arms are unreadable (:func:`arms_readable`) give zeros; callers skip them.
+    """
+    with warnings.catch_warnings():  # all-missing joints give NaN slices; handled below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _window_features(check_window(window))
+
+
+def _window_features(window: np.ndarray) -> np.ndarray:
+    xyz, seen = fill_gaps(window)
+    N, T = xyz.shape[:2]
+    J = Joint
+    sh_l, sh_r = xyz[:, :, J.LEFT_SHOULDER], xyz[:, :, J.RIGHT_SHOULDER]
+    neck = 0.5 * (sh_l + sh_r)
+    hips = 0.5 * (xyz[:, :, J.LEFT_HIP] + xyz[:, :, J.RIGHT_HIP])
+    down = _unit(hips - neck)
+    vertical = np.broadcast_to(np.array([0.0, 0.0, -1.0]), down.shape)
+    down = np.where(np.isfinite(down).all(-1, keepdims=True), down, vertical)
+    up = -down
+    lat = sh_l - sh_r
+    left = _unit(lat - _dot(lat, up)[..., None] * up)
+    fwd = _cross(left, up)
+
+    # The view plane: horizontal across the line of sight (``across``) and vertical.
+    centre = _finite_mean(neck, axis=1)  # (N, 3)
+    sight = centre.copy()
+    sight[:, 2] = 0.0
+    sight = _unit(sight)
+    across = np.stack([-sight[:, 1], sight[:, 0], np.zeros(len(sight))], axis=-1)  # z x sight
+    side = np.sign(_finite_mean(_dot(lat, across[:, None]), axis=1))  # +1: left shoulder at +across
+    side = np.where(side == 0, 1.0, side)
+    zhat = np.array([0.0, 0.0, 1.0])
+
+    # Both arms at once: axis 2 is (left, right); ``sign`` turns "left" into each arm's "out".
+    sh = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER]]  # (N, T, 2, 3)
+    el = xyz[:, :, [J.LEFT_ELBOW, J.RIGHT_ELBOW]]
+    wr = xyz[:, :, [J.LEFT_WRIST, J.RIGHT_WRIST]]
+    sign = np.array([1.0, -1.0])[:, None]  # (2, 1)
+    u, f, a = el - sh, wr - el, wr - sh
+    arm = _finite_mean(_norm(u) + _norm(f), axis=1)  # (N, 2)
+    arm = np.where(np.isfinite(arm) & (arm > 0.2), arm, 0.6)[:, None]  # (N, 1, 2) [m]
+    out = sign * left[:, :, None, :]  # (N, T, 2, 3)
+    view_out = (side[:, None, None, None] * sign) * across[:, None, None, :]  # (N, 1, 2, 3)
+    down2, up2, fwd2 = down[:, :, None], up[:, :, None], fwd[:, :, None]
+    cols = [
+        _angle(u, down2),  # torso
+        _angle(u, neck[:, :, None] - sh),  # shoulder
+        _angle(-u, f),  # elbow
+        _angle(a, fwd2),  # chest
+        _dot(a, fwd2) / arm,
+        _dot(a, out) / arm,
+        _dot(a, up2) / arm,
+        _dot(a, view_out) / arm,
+        a[..., 2] / arm,
+        _dot(u, view_out) / arm,
+        u[..., 2] / arm,
+    ]
+    arm_feats = np.stack(cols, axis=-1).reshape(N, T, 2 * len(cols))  # (N, T, 22): left, right
+    d_arm = _time_derivative(arm_feats) if T > 2 else np.zeros_like(arm_feats)
+
+    torso_pts = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER, J.LEFT_HIP, J.RIGHT_HIP]]
+    body_c = _finite_mean(torso_pts, axis=2)  # (N, T, 3)
+    tt = (np.arange(T) - (T - 1) / 2.0) / RATE_HZ
+    slope = np.sum(tt[None, :, None] * (body_c - body_c.mean(axis=1, keepdims=True)), axis=1)
+    slope /= max(float(np.sum(tt * tt)), 1e-9)  # (N, 3) [m/s]
+    speed_across = np.abs(_dot(slope, across))
+    speed_along = np.abs(_dot(slope, sight))
+    trunk = _finite_mean(_norm(hips - neck), axis=1)
+    trunk = np.where(np.isfinite(trunk) & (trunk > 0.2), trunk, 0.5)[:, None]
+    pitch = _angle(up, np.broadcast_to(zhat, up.shape))
+    knees = []
+    for hip_j, knee_j, ank_j in ((J.LEFT_HIP, J.LEFT_KNEE, J.LEFT_ANKLE),
+                                 (J.RIGHT_HIP, J.RIGHT_KNEE, J.RIGHT_ANKLE)):  # fmt: skip
+        k = _angle(xyz[:, :, hip_j] - xyz[:, :, knee_j], xyz[:, :, ank_j] - xyz[:, :, knee_j])
+        knees.append(np.where(np.isfinite(k), k, np.pi))
+    ank = xyz[:, :, J.LEFT_ANKLE] - xyz[:, :, J.RIGHT_ANKLE]
+    spread = np.abs(_dot(ank, across[:, None])) / trunk
+    lift = np.abs(ank[..., 2]) / trunk
+    legs_seen = seen[:, :, list(LEG_JOINTS)].mean(axis=(1, 2))
+    body = np.stack(
+        [
+            np.broadcast_to(speed_across[:, None], (N, T)),
+            np.broadcast_to(speed_along[:, None], (N, T)),
+            pitch,
+            knees[0],
+            knees[1],
+            np.where(np.isfinite(spread), spread, 0.0),
+            np.where(np.isfinite(lift), lift, 0.0),
+            np.broadcast_to(legs_seen[:, None], (N, T)),
+        ],
+        axis=-1,
+    )
+    feats = np.concatenate([arm_feats, d_arm, body], axis=-1)
+    return np.where(np.isfinite(feats), feats, 0.0)

@@ -1,0 +1,236 @@
+"""``agribot train gesture``: train the seed-002 LSTM on synthetic clips, write weights + card.
+
+Seed 002 §2.2.5 recipe: Adam (lr 1e-3), categorical cross-entropy, early stopping after 20
+epochs without validation-loss improvement restoring the best weights, learning rate ×0.5
+after 10 such epochs, at most 500 epochs, 25 % of the data for validation (here 25 % of the
+synthetic *subjects*, so validation people are unseen). Deterministic for a seed on one CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import datetime as dt
+import json
+import platform
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from agribot.gestures import GESTURES
+from models.gesture.features import FEATURE_NAMES, FEATURE_SETS
+from models.gesture.lstm import GestureLSTM, GestureModel, save_model
+from models.gesture.synth import WindowSet, build_windows
+
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[1] / "weights" / "gesture.pt"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Seed 002 §2.2.5 hyper-parameters (defaults) and our data sizes."""
+
+    seed: int = 0
+    clips_per_class: int = 200
+    subjects: int = 80
+    stride: int = 2
+    stream_seconds: float = 90.0  # idle/walk/harvest streams per subject group [s]
+    feature_set: str = "full"
+    max_epochs: int = 500
+    patience: int = 20  # early stopping [epochs]
+    lr_patience: int = 10  # reduce-on-plateau [epochs]
+    lr: float = 1e-3
+    batch: int = 256
+    val_fraction: float = 0.25
+    threads: int = 1
+    input_noise: float = 0.15  # σ of Gaussian noise on standardised inputs while training (ours)
+
+
+@dataclass
+class TrainResult:
+    model: GestureModel
+    history: list[dict[str, float]] = field(default_factory=list)
+    best_epoch: int = 0
+    seconds: float = 0.0
+
+
+def subject_split(subjects: np.ndarray, fraction: float, seed: int) -> np.ndarray:
+    """Boolean mask of validation windows: ``fraction`` of the distinct subjects."""
+    ids = np.unique(subjects)
+    rng = np.random.default_rng([seed, 99])
+    n_val = max(1, round(fraction * len(ids)))
+    val_ids = rng.permutation(ids)[:n_val]
+    return np.isin(subjects, val_ids)
+
+
+def fit(data: WindowSet, config: TrainConfig, log: Callable[[str], None] | None = None) -> TrainResult:
+    """Train the LSTM on ``data`` with seed 002's callbacks; returns the best-val model."""
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    torch.use_deterministic_algorithms(True)
+    cols = list(FEATURE_SETS[config.feature_set])
+    val = subject_split(data.subjects, config.val_fraction, config.seed)
+    x = data.features[..., cols].astype(np.float64)
+    mean = x[~val].reshape(-1, len(cols)).mean(axis=0)
+    std = x[~val].reshape(-1, len(cols)).std(axis=0)
+    std = np.where(std > 1e-6, std, 1.0)
+    xs = torch.from_numpy(((x - mean) / std).astype(np.float32))
+    ys = torch.from_numpy(data.labels.astype(np.int64))
+    tr_idx, va_idx = np.flatnonzero(~val), np.flatnonzero(val)
+    net = GestureLSTM(len(cols), len(data.classes))
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5, patience=config.lr_patience)
+    loss_fn = nn.CrossEntropyLoss()
+    gen = torch.Generator().manual_seed(config.seed)
+    best, best_state, best_epoch, since = float("inf"), copy.deepcopy(net.state_dict()), 0, 0
+    history: list[dict[str, float]] = []
+    t0 = time.perf_counter()
+    for epoch in range(1, config.max_epochs + 1):
+        net.train()
+        perm = torch.from_numpy(tr_idx)[torch.randperm(len(tr_idx), generator=gen)]
+        total = 0.0
+        for i in range(0, len(perm), config.batch):
+            b = perm[i:i + config.batch]
+            opt.zero_grad()
+            xb = xs[b]
+            if config.input_noise > 0:
+                xb = xb + config.input_noise * torch.randn(xb.shape, generator=gen)
+            loss = loss_fn(net(xb), ys[b])
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+        net.eval()
+        with torch.inference_mode():
+            logits = net(xs[va_idx])
+            v_loss = float(loss_fn(logits, ys[va_idx]))
+            v_acc = float((logits.argmax(-1) == ys[va_idx]).float().mean())
+        sched.step(v_loss)
+        history.append({"epoch": epoch, "loss": total / len(tr_idx), "val_loss": v_loss,
+                        "val_acc": v_acc, "lr": opt.param_groups[0]["lr"]})  # fmt: skip
+        if log is not None:
+            log(f"epoch {epoch:3d} loss {total / len(tr_idx):.4f} val_loss {v_loss:.4f} "
+                f"val_acc {v_acc:.4f} lr {opt.param_groups[0]['lr']:.2e}")  # fmt: skip
+        if v_loss < best - 1e-5:
+            best, best_state, best_epoch, since = v_loss, copy.deepcopy(net.state_dict()), epoch, 0
+        else:
+            since += 1
+            if since >= config.patience:
+                break
+    net.load_state_dict(best_state)
+    net.eval()
+    model = GestureModel(net, data.classes, config.feature_set, mean, std, {})
+    return TrainResult(model, history, best_epoch, time.perf_counter() - t0)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="agribot train gesture", description=__doc__.splitlines()[0])
+    d = TrainConfig()
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--clips-per-class", type=int, default=d.clips_per_class)
+    p.add_argument("--subjects", type=int, default=d.subjects)
+    p.add_argument("--stream-seconds", type=float, default=d.stream_seconds,
+                   help="seconds of each idle stream kind per group of 4 subjects")
+    p.add_argument("--features", choices=sorted(FEATURE_SETS), default=d.feature_set)
+    p.add_argument("--max-epochs", type=int, default=d.max_epochs)
+    p.add_argument("--input-noise", type=float, default=d.input_noise,
+                   help="σ of Gaussian noise on standardised features while training")
+    p.add_argument("--threads", type=int, default=d.threads)
+    p.add_argument("--classes", nargs="+", default=None,
+                   help="gesture classes (default: the whole registered vocabulary)")
+    p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS)
+    p.add_argument("--no-eval", action="store_true", help="skip the held-out evaluation for the card")
+    p.add_argument("--quiet", action="store_true")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Train, save ``--out`` and its model card ``--out`` with ``.md``; returns 0."""
+    args = _parser().parse_args(list(argv) if argv is not None else None)
+    classes = tuple(args.classes) if args.classes else tuple(GESTURES)
+    unknown = [c for c in classes if c not in GESTURES]
+    if unknown:
+        print(f"unknown gesture classes {unknown}; known: {', '.join(GESTURES)}", file=sys.stderr)
+        return 2
+    config = TrainConfig(seed=args.seed, clips_per_class=args.clips_per_class, subjects=args.subjects,
+                         stream_seconds=args.stream_seconds, feature_set=args.features,
+                         max_epochs=args.max_epochs, threads=args.threads,
+                         input_noise=args.input_noise)  # fmt: skip
+    log = None if args.quiet else print
+    t0 = time.perf_counter()
+    data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
+                         config.stride, stream_seconds=config.stream_seconds)  # fmt: skip
+    gen_s = time.perf_counter() - t0
+    print(f"generated {len(data.labels)} windows from {config.clips_per_class} clips/class "
+          f"x {len(classes)} classes, {config.subjects} subjects in {gen_s:.1f} s")  # fmt: skip
+    result = fit(data, config, log)
+    hist = result.history[result.best_epoch - 1]
+    meta = {
+        "command": "agribot train gesture " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "seed": config.seed,
+        "config": config.__dict__,
+        "windows": len(data.labels),
+        "class_counts": dict(zip(classes, np.bincount(data.labels, minlength=len(classes)).tolist(), strict=True)),
+        "epochs_run": len(result.history),
+        "best_epoch": result.best_epoch,
+        "val_loss": hist["val_loss"],
+        "val_acc": hist["val_acc"],
+        "train_seconds": round(result.seconds + gen_s, 1),
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip() + f", torch {torch.__version__}",
+        "features": [FEATURE_NAMES[i] for i in FEATURE_SETS[config.feature_set]],
+    }  # fmt: skip
+    result.model.meta = meta
+    save_model(result.model, args.out)
+    print(f"best epoch {result.best_epoch}/{len(result.history)}: val_loss {hist['val_loss']:.4f} "
+          f"val_acc {hist['val_acc']:.4f}; wrote {args.out}")  # fmt: skip
+    metrics: dict[str, object] = {}
+    if not args.no_eval:
+        from models.gesture.evaluate import card_metrics
+
+        metrics = card_metrics(args.out, seed=config.seed, minutes=5.0)
+    write_card(args.out.with_suffix(".md"), meta, classes, metrics)
+    print(f"wrote {args.out.with_suffix('.md')}")
+    return 0
+
+
+def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) -> None:
+    """The model card beside the weights: classes, data, command, metrics, date."""
+    cfg = meta["config"]
+    lines = [
+        "# Gesture recogniser: seed-002 LSTM",
+        "",
+        f"- Trained: {meta['date']} on {meta['machine']} in {meta['train_seconds']} s "
+        f"({meta['epochs_run']} epochs, best {meta['best_epoch']}).",
+        f"- Command: `{meta['command'].strip()}` (deterministic for a seed on one CPU).",
+        f"- Classes ({len(classes)}): {', '.join(f'`{c}`' for c in classes)}.",
+        "- Input: 1 s window at 10 Hz of COCO-17 robot-frame skeletons -> "
+        f"{len(meta['features'])} features per sample (feature set `{cfg['feature_set']}`, "
+        "`models/gesture/features.py`: seed-002 arm angles + extras).",
+        "- Network: LSTM 64-128-64 (tanh), dropout 0.2 after the first two, dense 64-32 ReLU, "
+        "softmax; Adam 1e-3, early stopping 20, LR x0.5 after 10, max 500 epochs (seed 002 §2.2.5); "
+        f"ours: Gaussian noise σ {cfg.get('input_noise', 0.0):g} on the standardised inputs while training.",
+        f"- Data: synthetic only (`models/gesture/synth.py`), {cfg['clips_per_class']} clips per "
+        f"class from {cfg['subjects']} synthetic subjects (seed {meta['seed']}) plus "
+        f"{cfg['stream_seconds']:g} s of standing, walking and harvesting streams per 4 subjects, windows every "
+        f"{cfg['stride']} samples, balanced: {meta['windows']} windows "
+        f"({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
+        "Validation: 25 % of the subjects. No real recording was used for training.",
+        f"- Validation (unseen training-split subjects): loss {meta['val_loss']:.4f}, "
+        f"accuracy {meta['val_acc']:.4f}.",
+        "- Fist: 17 body joints cannot show a hand shape; a fist is the forearm raised in front "
+        "and held still (seed 002 Fig. 7b). Holding something in front at chest height looks the same.",
+        "",
+    ]
+    if metrics:
+        lines += ["## Measured by `agribot eval gesture` (held-out synthetic subjects)", "",
+                  "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
+    path.write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,69 @@
+"""The command gate used to count false commands, and the evaluation's building blocks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agribot.mission import Perception
+from agribot.recognisers.base import Estimate
+from models.gesture.baselines import BASELINES, flatten, make_baseline
+from models.gesture.evaluate import Gate, count_commands
+from models.gesture.synth import idle_stream, sample_subject
+
+CMAP = {"left_hand_wave": "lock", "right_fist": "return"}
+
+
+def _ests(labels: list[str | None], conf: float = 0.9) -> tuple[list[Estimate | None], list[float]]:
+    times = [round(0.1 * i, 3) for i in range(len(labels))]
+    return [Estimate(lab, conf, t) if lab else None for lab, t in zip(labels, times, strict=True)], times
+
+
+def test_a_gesture_held_0_3_s_fires_once() -> None:
+    ests, times = _ests(["standing"] * 3 + ["left_hand_wave"] * 10 + ["standing"] * 3)
+    fired = count_commands(ests, times, CMAP, Gate())
+    assert [g for _, g in fired] == ["left_hand_wave"]
+    assert abs(fired[0][0] - 0.6) < 1e-9  # first seen at 0.3 s, held until 0.6 s
+
+
+def test_a_flicker_shorter_than_the_hold_does_not_fire() -> None:
+    ests, times = _ests(["standing", "right_fist", "right_fist", "right_fist", "standing"] * 5)
+    assert count_commands(ests, times, CMAP, Gate()) == []
+
+
+def test_low_confidence_does_not_fire() -> None:
+    ests, times = _ests(["right_fist"] * 20, conf=0.6)
+    assert count_commands(ests, times, CMAP, Gate()) == []
+
+
+def test_labels_without_a_command_never_fire() -> None:
+    ests, times = _ests(["walking"] * 30 + [None] * 5)
+    assert count_commands(ests, times, CMAP, Gate()) == []
+
+
+def test_the_same_gesture_refires_only_after_rearm() -> None:
+    short_gap = ["left_hand_wave"] * 5 + ["standing"] * 3 + ["left_hand_wave"] * 5
+    long_gap = ["left_hand_wave"] * 5 + ["standing"] * 6 + ["left_hand_wave"] * 5
+    assert len(count_commands(*_ests(short_gap), CMAP, Gate())) == 1
+    assert len(count_commands(*_ests(long_gap), CMAP, Gate())) == 2
+
+
+def test_idle_streams_are_continuous_and_labelled() -> None:
+    clean = Perception(pixel_sigma=0.0, depth_sigma=0.0, joint_dropout=0.0)
+    _, frames, labels = idle_stream("walking", 30.0, np.random.default_rng(0),
+                                        sample_subject(np.random.default_rng(0)), clean)  # fmt: skip
+    assert frames.shape == (300, 17, 4) and len(labels) == 300
+    assert "walking" in labels
+    centre = np.nanmean(frames[:, 11:13, :2], axis=1)
+    steps = np.linalg.norm(np.diff(centre, axis=0), axis=1)
+    assert np.nanmax(steps) < 0.2  # at most 1.4 m/s x 0.1 s plus sway: no teleporting
+
+
+def test_every_seed_002_baseline_fits_and_predicts() -> None:
+    rng = np.random.default_rng(0)
+    feats = rng.normal(size=(60, 10, 52)).astype(np.float32)
+    labels = np.repeat([0, 1, 2], 20)
+    feats[labels == 1] += 1.5
+    x = flatten(feats, tuple(range(52)))
+    for name in BASELINES:
+        pred = make_baseline(name).fit(x, labels).predict(x)
+        assert (pred == labels).mean() > 0.6, name

@@ -1,0 +1,53 @@
+"""Training: deterministic for a seed, seed-002 early stopping, weights + model card."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from models.gesture.lstm import load_model
+from models.gesture.synth import build_windows
+from models.gesture.train import TrainConfig, fit, main, subject_split
+
+CLASSES = ("left_fist", "standing", "walking")
+
+
+def _data():  # type: ignore[no-untyped-def]
+    return build_windows(CLASSES, clips_per_class=5, seed=1, n_subjects=8)
+
+
+def test_training_is_deterministic_for_a_seed() -> None:
+    data = _data()
+    a = fit(data, TrainConfig(max_epochs=2))
+    b = fit(data, TrainConfig(max_epochs=2))
+    for (k, va), vb in zip(a.model.net.state_dict().items(), b.model.net.state_dict().values(), strict=True):
+        assert torch.equal(va, vb), k
+
+
+def test_early_stopping_restores_the_best_validation_epoch() -> None:
+    result = fit(_data(), TrainConfig(max_epochs=60, patience=3, lr_patience=2))
+    losses = [h["val_loss"] for h in result.history]
+    assert len(losses) < 60
+    assert result.best_epoch == int(np.argmin(losses)) + 1
+    assert len(losses) - result.best_epoch == 3
+
+
+def test_validation_holds_out_a_quarter_of_the_subjects() -> None:
+    subjects = np.repeat(np.arange(20), 5)
+    val = subject_split(subjects, 0.25, seed=0)
+    assert len(np.unique(subjects[val])) == 5
+    assert not set(subjects[val]) & set(subjects[~val])
+
+
+def test_train_command_writes_weights_and_a_model_card(tmp_path: Path) -> None:
+    out = tmp_path / "g.pt"
+    rc = main(["--clips-per-class", "3", "--subjects", "4", "--stream-seconds", "0", "--max-epochs", "2",
+               "--classes", *CLASSES, "--no-eval", "--quiet", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    model = load_model(out)
+    assert model.classes == CLASSES
+    card = out.with_suffix(".md").read_text()
+    for needle in ("agribot train gesture", "left_fist", "seed 0", "Validation", "Trained:"):
+        assert needle in card
