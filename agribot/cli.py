@@ -29,6 +29,7 @@ EVALUATORS = {
     "gesture": "models.gesture.evaluate",
     "activity": "models.activity.evaluate",
     "tracking": "models.tracking.evaluate",
+    "following": "agribot.report.following",
 }
 
 
@@ -118,6 +119,11 @@ def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: igno
         rows.append((f"follow RMS error: {act}", f"{e['rms']:.3f} m (n={e['n']})"))
     for site, when in f["site_reached_s"].items():
         rows.append((f"reached {site}", f"{when:.1f} s" if when is not None else "no"))
+    for leg in f.get("navigation", {}).get("legs", []):  # agribot/report/navigation.py
+        err = f", error {leg['arrival_error_m']:.2f} m" if leg["arrival_error_m"] is not None else ""
+        ratio = f", path x{leg['path_ratio']:.2f} of shortest" if leg["path_ratio"] is not None else ""
+        rows.append((f"{leg['mode']} -> {leg['destination']} at {leg['t_start']:.0f} s",
+                     f"{leg['outcome']} in {leg['time_s']:.0f} s{err}{ratio}"))  # fmt: skip
     for c in checks:
         rows.append((("✔ " if c.passed else "✘ ") + c.name, c.detail))
     for r in rows:
@@ -154,6 +160,10 @@ def _dispatch(table: dict[str, str], what: str, argv: list[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``agribot`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "navbench":  # navigation targets (agribot/navigation/bench.py)
+        from agribot.navigation.bench import main as navbench_main
+
+        return navbench_main(argv[1:])
     if argv and argv[0] in ("train", "eval"):
         return _dispatch(TRAINERS if argv[0] == "train" else EVALUATORS, argv[0], argv[1:])
     parser = argparse.ArgumentParser(prog="agribot", description=__doc__.splitlines()[0])
@@ -173,6 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     p_bench.add_argument("--quick", action="store_true", help="fewer repetitions")
     sub.add_parser("train", help="train a model: agribot train {gesture,activity,tracking} ...")
     sub.add_parser("eval", help="evaluate a model: agribot eval {gesture,activity,tracking} ...")
+    sub.add_parser("navbench", help="navigation targets: plan time, arrival error, clearance (--seeds N --json P)")
     args = parser.parse_args(argv)
     if args.cmd == "run":
         return _run(args)

@@ -239,6 +239,9 @@ class Perception(Strict):
     joint_dropout: Annotated[float, Field(ge=0.0, le=0.9)] = 0.02  # per joint and frame
     detection_min_joints: Annotated[int, Field(ge=1, le=17)] = 5
     following_point: Literal["hips", "hips_knees"] = "hips"  # seed 000 Eq 14 | seed 001
+    # seed 001: STS-GCN lower-limb prediction fused with observations (Eq 1-2) in the tracker
+    leg_prediction: bool = True  # measured better than Kalman-only: `agribot eval tracking`
+    leg_weights: str | None = None  # tracking weights file; default: models/weights/tracking.pt
 
 
 class RecogniserChoice(Strict):
@@ -322,8 +325,18 @@ class Navigation(Strict):
     approach_speed: Pos_ = 0.3  # [m/s]
     arrival_tolerance: Pos_ = 0.3  # [m]
     lookahead: Pos_ = 1.5  # pure-pursuit lookahead [m]
-    gnss_sigma: NonNeg = 0.02  # GNSS fix noise [m] (RTK-like; ~1.5 for standard GPS)
+    gnss: Literal["rtk", "standard"] = "rtk"  # receiver preset (agribot.navigation.gnss.GNSS_PRESETS)
+    gnss_sigma: NonNeg | None = None  # override the preset's white fix noise per axis [m]
+    gnss_dropout_rate: NonNeg = 0.0  # GNSS outages begun per second of driving [1/s]
+    gnss_outage: Pos_ = 3.0  # mean outage length [s] (exponential)
+    keep_out_sigmas: NonNeg = 2.0  # plan this many σ of the receiver's uncorrelatable bias wider [m/m]
     odometry_sigma: NonNeg = 0.02  # relative wheel-speed noise
+    grid_resolution: Annotated[float, Field(gt=0.02, le=1.0)] = 0.2  # planning grid cell [m]
+    clearance_weight: NonNeg = 2.0  # planning cost added at the obstacle keep-out (x free cost)
+    clearance_decay: Pos_ = 0.4  # ... decaying over this distance [m]
+    blocked_timeout: Pos_ = 15.0  # no progress this long [s] -> unreachable: halt, wait for the worker
+    replan_period: Pos_ = 1.0  # at most one replan per this many seconds while blocked [s]
+    give_way: NonNeg = 2.0  # wait this long [s] for a person on the path before planning round them
 
 
 # --------------------------------------------------------------------------- expectations
@@ -361,8 +374,16 @@ class ExpectNoCollision(Strict):
     no_collision: bool
 
 
+class ExpectIdentitySwitches(Strict):
+    identity_switches: Annotated[int, Field(ge=0)]  # at most this many track identity switches
+
+
+class ExpectFollowedOnly(Strict):
+    followed_only: str  # worker id: while following, the locked track only ever saw this worker
+
+
 EXPECT_KEYS = ("mode", "locked", "reached", "min_gap", "ignored_commands_from_others",
-               "follow_distance_rms", "no_collision")  # fmt: skip
+               "follow_distance_rms", "no_collision", "identity_switches", "followed_only")  # fmt: skip
 
 
 def _expect_kind(value: Any) -> str | None:
@@ -379,7 +400,9 @@ Expectation = Annotated[
     | Annotated[ExpectMinGap, Tag("min_gap")]
     | Annotated[ExpectIgnored, Tag("ignored_commands_from_others")]
     | Annotated[ExpectFollowError, Tag("follow_distance_rms")]
-    | Annotated[ExpectNoCollision, Tag("no_collision")],
+    | Annotated[ExpectNoCollision, Tag("no_collision")]
+    | Annotated[ExpectIdentitySwitches, Tag("identity_switches")]
+    | Annotated[ExpectFollowedOnly, Tag("followed_only")],
     Discriminator(
         _expect_kind,
         custom_error_type="expectation",
@@ -437,6 +460,8 @@ class Mission(Strict):
                 raise ValueError(f"expect: reached {exp.reached!r} is not a site")
             if isinstance(exp, ExpectLocked) and exp.locked is not None and exp.locked not in ids:
                 raise ValueError(f"expect: locked {exp.locked!r} is not a worker id")
+            if isinstance(exp, ExpectFollowedOnly) and exp.followed_only not in ids:
+                raise ValueError(f"expect: followed_only {exp.followed_only!r} is not a worker id")
         return self
 
     def command_map(self) -> dict[str, str]:

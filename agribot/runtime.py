@@ -8,6 +8,7 @@ module; this file only wires them in the order of design.md's data flow.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,7 +20,10 @@ from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
 from agribot.mission import Mission
+from agribot.navigation.gnss import gnss_model
 from agribot.navigation.localisation import Localiser, PoseEstimate
+from agribot.navigation.planner import GridPlanner
+from agribot.perception.fusion import stsgcn_fuser_factory
 from agribot.perception.geometry import following_point, keypoints_to_robot
 from agribot.perception.tracking import (
     Observation,
@@ -38,6 +42,7 @@ from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
 
 ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
 SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
+ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
 
 
 @dataclass(frozen=True)
@@ -67,20 +72,30 @@ class MissionRunner:
         self.sim = Simulator(mission)
         m = mission
         self.dt = m.tick
-        self.localiser = Localiser(m.robot.pose, m.navigation.gnss_sigma, m.navigation.odometry_sigma)
-        self.tracker = PersonTracker(TrackerConfig(lost_after=m.following.lost_after), m.tick)
+        self.localiser = Localiser(m.robot.pose, gnss_model(m.navigation).sigma, m.navigation.odometry_sigma)
+        self.planner = GridPlanner.from_mission(m)
+        fusers = None
+        if m.perception.leg_prediction:  # seed 001 Eq 1-2 (agribot/perception/fusion.py)
+            fusers = stsgcn_fuser_factory(m.perception.following_point, m.tick, m.perception.leg_weights)
+        self.tracker = PersonTracker(TrackerConfig(lost_after=m.following.lost_after), m.tick, fusers)
         rng = self.sim.rng_recognisers
         self.gesture = gesture or build_recogniser(
             m.recognisers.gesture, RecogniserContext("gesture", rng, self._truth("gesture"), m.tick))
         self.activity = activity or build_recogniser(
             m.recognisers.activity, RecogniserContext("activity", rng, self._truth("activity"), m.tick))
+        if "torch" in sys.modules:
+            # One person-sized batch per call: intra-op threads only add contention (measured:
+            # 2.9 ms per ST-GCN update on one thread, ~100 ms with two on a busy 2-core CPU).
+            sys.modules["torch"].set_num_threads(1)
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
-                                           safety=m.safety, navigation=m.navigation))  # fmt: skip
+                                           safety=m.safety, navigation=m.navigation, planner=self.planner,
+                                           clearance=self.planner.clearance, robot_width=m.robot.width))  # fmt: skip
         self.writer = snapshot_writer()
         self.reader = tree_reader()
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
-        self.path = PathTracker(m.navigation, m.robot.max_yaw_rate)
+        self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
+                                self.planner.clearance)  # fmt: skip
         self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid, m.tick)
         self.recorder = Recorder(mission, self.sim)
         cam = m.robot.camera
@@ -116,7 +131,11 @@ class MissionRunner:
         for det in frame.detections:
             skel = keypoints_to_robot(det.keypoints, det.depth, cam)
             point = following_point(skel, method)
-            if point is not None:
+            # Associate by clearly seen joints: a hidden joint comes back at the leaf's depth.
+            sure = following_point(skel, method, ANCHOR_CONFIDENCE)
+            if sure is not None:
+                anchor = sure[:2]
+            elif point is not None:
                 anchor = point[:2]
             else:  # no hips/knees: associate by the visible joints, but drive to nothing
                 vis = skel[skel[:, 3] >= 0.3, :2]
@@ -140,7 +159,7 @@ class MissionRunner:
         pose = self.localiser.pose
         obs = self._observations(frame, pose)
         self._last_frame_t = frame.t
-        for tid in self.tracker.update(t, obs, self._in_view(pose)):
+        for tid in self.tracker.update(t, obs, self._in_view(pose), pose):
             self.gesture.forget(tid)
             self.activity.forget(tid)
             self.gate.forget(tid)
@@ -190,7 +209,7 @@ class MissionRunner:
         goal: Goal = self.reader.goal
         clock.lap("tree")
 
-        v, w = self._control(goal, pose)
+        v, w = self._control(goal, pose, [(p.x, p.y) for p in people])
         locked = self.reader.locked_id
         near = snap.locked_activity in NEAR_ACTIVITIES and mode is Mode.FOLLOW
         following = mode is Mode.FOLLOW
@@ -208,14 +227,14 @@ class MissionRunner:
             self.times.append(TickTimes(**clock.laps))
         return safe
 
-    def _control(self, goal: Goal, pose: PoseEstimate) -> tuple[float, float]:
+    def _control(self, goal: Goal, pose: PoseEstimate, people: list[tuple[float, float]]) -> tuple[float, float]:
         if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
             v, w, _ = self.follow.command(goal.target[0], goal.target[1], goal.d_goal, self.dt,
                                           goal.radial_speed)  # fmt: skip
             return v, w
         self.follow.reset()
         if goal.kind == "navigate" and goal.path is not None:
-            v, w, _ = self.path.command(goal.path, pose)
+            v, w, _ = self.path.command(goal.path, pose, people)
             return v, w
         if goal.kind == "velocity":
             return goal.v, goal.w

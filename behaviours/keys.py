@@ -8,6 +8,7 @@
 | nav_start  | (x, y) or None        | ModeArbiter                         |
 | decisions  | list[types.Decision]  | ModeArbiter (this tick's)           |
 | nav_status | str                   | the active navigation behaviour     |
+| nav_reason | str                   | the active navigation behaviour     |
 | goal       | types.Goal            | the active mode's action (one/tick) |
 """
 
@@ -18,4 +19,5 @@ LOCKED_ID = "locked_id"
 NAV_START = "nav_start"
 DECISIONS = "decisions"
 NAV_STATUS = "nav_status"
+NAV_REASON = "nav_reason"
 GOAL = "goal"

@@ -18,16 +18,29 @@ from py_trees.common import Access, Status
 
 from agribot.control.follow import follow_distance_goal
 from agribot.mission import Following, Navigation, Safety
+from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
 from behaviours.transitions import next_mode
 from behaviours.types import Decision, Goal, Mode, Snapshot
 
-Planner = Callable[[tuple[float, float], tuple[float, float]], "np.ndarray | None"]
+#: ``planner(start_xy, goal_xy, avoid=people_xy) -> path (N, 2) | None`` (world [m]); a planner
+#: may set ``last_failure`` (str) to say why it found nothing (agribot.navigation.planner).
+Planner = Callable[..., "np.ndarray | None"]
+#: world points (N, 2) [m] -> distance to the nearest static obstacle (N,) [m]
+ClearanceMap = Callable[[np.ndarray], np.ndarray]
 
 
-def straight_line_planner(start: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
-    """The simplest planner: a straight segment (issue 5 plugs in a map-based one)."""
+def straight_line_planner(start: tuple[float, float], goal: tuple[float, float],
+                          avoid: tuple[tuple[float, float], ...] = ()) -> np.ndarray:  # fmt: skip
+    """The simplest planner: a straight segment, blind to the map and to ``avoid``."""
     return np.array([start, goal], dtype=float)
+
+
+def people_in_world(snap: Snapshot) -> list[tuple[float, float]]:
+    """World positions [m] of the people in this snapshot (robot frame -> world by the pose)."""
+    x, y, h = snap.pose
+    c, s = math.cos(h), math.sin(h)
+    return [(x + c * p.x - s * p.y, y + s * p.x + c * p.y) for p in snap.people]
 
 
 @dataclass(frozen=True)
@@ -39,7 +52,8 @@ class TreeConfig:
     safety: Safety = Safety()
     navigation: Navigation = Navigation()
     planner: Planner = straight_line_planner
-    blocked_timeout: float = 15.0  # [s] without progress -> the goal is unreachable
+    clearance: ClearanceMap | None = None  # the map's obstacle distance (EmergencyRetreat)
+    robot_width: float = 0.7  # [m]
     face_tolerance: float = math.radians(20)  # holding: turn to the locked worker beyond this
 
 
@@ -62,7 +76,7 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
 
     def __init__(self, name: str = "ModeArbiter") -> None:
         super().__init__(name)
-        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_STATUS),
+        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_STATUS, keys.NAV_REASON),
                           (keys.MODE, keys.LOCKED_ID, keys.NAV_START, keys.DECISIONS))  # fmt: skip
         self.bb.mode = Mode.IDLE
         self.bb.locked_id = None
@@ -89,7 +103,9 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
         status = self.bb.get(keys.NAV_STATUS) if self.bb.exists(keys.NAV_STATUS) else ""
         if mode in (Mode.NAVIGATE, Mode.RETURN) and status in ("arrived", "unreachable"):
             after = Mode.LOCKED if locked is not None else Mode.IDLE
-            record(-1, status, "", True, f"navigation {status}", after)
+            reason = self.bb.get(keys.NAV_REASON) if self.bb.exists(keys.NAV_REASON) else ""
+            detail = f": {reason}" if status == "unreachable" and reason else ""
+            record(-1, status, "", True, f"navigation {status}{detail}", after)
             mode = after
 
         for cmd in sorted(snap.commands, key=lambda c: c.command != "emergency_stop"):
@@ -168,17 +184,17 @@ class FollowTarget(py_trees.behaviour.Behaviour):
 class NavigateTo(py_trees.behaviour.Behaviour):
     """Action: drive to a site (or the navigation start) along the planner's path.
 
-    Writes ``nav_status``: ``running``, ``arrived`` or ``unreachable`` (no plan, or no
-    progress for ``blocked_timeout`` seconds -> halt and wait for the locked worker).
+    The route logic (progress, giving way to and replanning round people on the path,
+    "unreachable" after ``navigation.blocked_timeout`` seconds without progress) is
+    :class:`agribot.navigation.route.RouteKeeper`. Writes ``nav_status`` (``running``,
+    ``waiting``, ``arrived`` or ``unreachable``) and ``nav_reason`` (why, for the event log).
     """
 
     def __init__(self, destination: str, config: TreeConfig) -> None:
         super().__init__(f"NavigateTo({destination})")
         self.destination, self.config = destination, config
-        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_START), (keys.GOAL, keys.NAV_STATUS))
-        self.path: np.ndarray | None = None
-        self.best = math.inf
-        self.best_t = 0.0
+        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_START), (keys.GOAL, keys.NAV_STATUS, keys.NAV_REASON))
+        self.route: RouteKeeper | None = None
 
     def _goal_xy(self, snap: Snapshot) -> tuple[float, float] | None:
         if self.destination == "nav_start":
@@ -189,42 +205,54 @@ class NavigateTo(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         snap: Snapshot = self.bb.snapshot
         goal = self._goal_xy(snap)
-        self.path = self.config.planner((snap.pose[0], snap.pose[1]), goal) if goal else None
-        self.best, self.best_t = math.inf, snap.t
+        self.route = None
+        if goal is not None:
+            nav, s = self.config.navigation, self.config.safety
+            keep_out = self.config.robot_width / 2.0 + s.min_gap + s.perception_margin + 0.05
+            cfg = RouteConfig(arrival_tolerance=nav.arrival_tolerance, blocked_timeout=nav.blocked_timeout,
+                              replan_period=nav.replan_period, give_way=nav.give_way,
+                              person_keep_out=keep_out)  # fmt: skip
+            self.route = RouteKeeper(self.config.planner, goal, cfg)
+            self.route.start(snap.t, (snap.pose[0], snap.pose[1]), people_in_world(snap))
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
-        if self.path is None:
-            self.bb.nav_status = "unreachable"
-            self.bb.goal = Goal("stop", f"no path to {self.destination}")
+        if self.route is None:
+            self.bb.nav_status, self.bb.nav_reason = "unreachable", f"no {self.destination} to go to"
+            self.bb.goal = Goal("stop", f"no {self.destination} to go to")
             return Status.SUCCESS
-        dist = math.hypot(self.path[-1][0] - snap.pose[0], self.path[-1][1] - snap.pose[1])
-        if dist <= self.config.navigation.arrival_tolerance:
-            self.bb.nav_status = "arrived"
+        step = self.route.update(snap.t, (snap.pose[0], snap.pose[1]), people_in_world(snap))
+        self.bb.nav_status, self.bb.nav_reason = step.status, step.reason
+        if step.status == "arrived":
             self.bb.goal = Goal("stop", f"arrived at {self.destination}")
             return Status.SUCCESS
-        if dist < self.best - 0.2:
-            self.best, self.best_t = dist, snap.t
-        if snap.t - self.best_t > self.config.blocked_timeout:
-            self.bb.nav_status = "unreachable"
-            self.bb.goal = Goal("stop", f"blocked on the way to {self.destination}")
+        if step.status == "unreachable":
+            self.bb.goal = Goal("stop", f"{self.destination} unreachable: {step.reason}")
             return Status.SUCCESS
-        self.bb.nav_status = "running"
-        self.bb.goal = Goal("navigate", f"to {self.destination} ({dist:.1f} m)", path=self.path)
+        if step.status == "waiting":
+            self.bb.goal = Goal("stop", f"to {self.destination}: {step.reason}", path=step.path)
+            return Status.RUNNING
+        self.bb.goal = Goal("navigate", f"to {self.destination} ({step.reason})", path=step.path)
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
         if new_status is Status.INVALID:
-            self.path = None
+            self.route = None
 
 
 class EmergencyRetreat(py_trees.behaviour.Behaviour):
     """Action in the latched emergency stop: halt, then back away from anyone too close.
 
-    Moves straight away from the nearest person closer than ``estop_clearance`` at
-    ``retreat_speed``; the safety governor vetoes the motion if it would hit something.
-    Then holds still until the deliberate reset.
+    Moves straight (the governor allows no turning in the emergency stop) away from the
+    nearest person closer than ``estop_clearance``, at ``retreat_speed``. Before moving it
+    checks the next ``RETREAT_CHECK`` metres of that motion: no other person may lie on
+    that side within ``estop_clearance``, and with a map (``TreeConfig.clearance``) the
+    robot's outline must keep ``obstacle_margin`` from every static obstacle (or at least
+    not get closer than it already is). If the preferred direction fails the other one is
+    tried; if both fail it holds still. Then holds until the deliberate reset.
     """
+
+    RETREAT_CHECK = 1.0  # [m] of straight motion checked ahead of the retreat
 
     def __init__(self, config: TreeConfig) -> None:
         super().__init__("EmergencyRetreat")
@@ -235,14 +263,56 @@ class EmergencyRetreat(py_trees.behaviour.Behaviour):
         snap: Snapshot = self.bb.snapshot
         s = self.config.safety
         front = self.config.robot_length / 2.0
-        close = [p for p in snap.people if math.hypot(max(p.x - front, 0.0), p.y) < s.estop_clearance]
+        close = [p for p in snap.people if math.hypot(max(abs(p.x) - front, 0.0), p.y) < s.estop_clearance]
         if not close:
             self.bb.goal = Goal("stop", "emergency stop latched")
             return Status.RUNNING
         nearest = min(close, key=lambda p: math.hypot(p.x, p.y))
-        v = -s.retreat_speed if nearest.x >= 0 else s.retreat_speed
-        self.bb.goal = Goal("velocity", "emergency stop: moving away from people", v=v, w=0.0)
+        preferred = -s.retreat_speed if nearest.x >= 0 else s.retreat_speed
+        for v in (preferred, -preferred):
+            why = self._blocked(snap, v, nearest.track_id)
+            if why is None:
+                self.bb.goal = Goal("velocity", "emergency stop: moving away from people", v=v, w=0.0)
+                return Status.RUNNING
+        self.bb.goal = Goal("stop", f"emergency stop: holding, no safe way away ({why})")
         return Status.RUNNING
+
+    def _blocked(self, snap: Snapshot, v: float, nearest: int) -> str | None:
+        """Why moving straight at ``v`` [m/s] is unsafe, or None."""
+        s, half_l = self.config.safety, self.config.robot_length / 2.0
+        sign = 1.0 if v > 0 else -1.0
+        for p in snap.people:
+            ahead = sign * p.x - half_l  # [m] in front of the moving end
+            if p.track_id != nearest and ahead > -half_l and math.hypot(max(ahead, 0.0), p.y) < (
+                    s.estop_clearance + self.RETREAT_CHECK):  # fmt: skip
+                return "a person on that side"
+        if sign * nearest_x(snap, nearest) > 0:
+            return "it would approach the person"
+        if self.config.clearance is None:
+            return None
+        now = float(self.config.clearance(self._outline(snap.pose, 0.0)).min())
+        after = float(self.config.clearance(self._outline(snap.pose, sign * self.RETREAT_CHECK)).min())
+        if after < min(s.obstacle_margin, now):
+            return "an obstacle on that side"
+        return None
+
+    def _outline(self, pose: tuple[float, float, float], shift: float) -> np.ndarray:
+        """World points (N, 2) on the robot's outline after moving ``shift`` [m] straight."""
+        x, y, h = pose
+        c, sn = math.cos(h), math.sin(h)
+        hl, hw = self.config.robot_length / 2.0, self.config.robot_width / 2.0
+        xs = np.linspace(-hl, hl, 7) + shift
+        ys = np.linspace(-hw, hw, 4)
+        local = np.concatenate([np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
+                                np.stack([np.full_like(ys, hl + shift), ys], 1),
+                                np.stack([np.full_like(ys, -hl + shift), ys], 1)])  # fmt: skip
+        return np.stack([x + c * local[:, 0] - sn * local[:, 1], y + sn * local[:, 0] + c * local[:, 1]], 1)
+
+
+def nearest_x(snap: Snapshot, track_id: int) -> float:
+    """Robot-frame X [m] of a person in the snapshot (0 if absent)."""
+    p = snap.person(track_id)
+    return p.x if p is not None else 0.0
 
 
 class HoldForWorker(py_trees.behaviour.Behaviour):

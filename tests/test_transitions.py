@@ -106,7 +106,8 @@ def test_emergency_stop_latches_until_the_operator_reset() -> None:
 
 def test_emergency_stop_preempts_navigation_on_the_same_tick() -> None:
     h = reach(Mode.NAVIGATE)
-    assert h.reader.goal.kind == "navigate"
+    # NavigateTo runs (its goal may be "stop" while giving way to the worker on the path)
+    assert h.tree.tip().name == "NavigateTo(site)"
     h.send(LOCKED, "emergency_stop")
     assert h.mode is Mode.ESTOP
     assert h.reader.goal.kind in ("stop", "velocity")

@@ -8,6 +8,13 @@ constant-velocity Kalman filter with innovation gating; while unobserved it coas
 after ``lost_after`` seconds without a following point its target is *lost* (the robot must
 stop). Tracks outside the camera's view are kept much longer than tracks that should be
 visible but are not, since no detection is expected for them.
+
+With lower-limb fusion enabled (``fuser_factory``, seed 001 Eq 1-2,
+:mod:`agribot.perception.fusion`) every track owns a :class:`LowerLimbFuser`; the Kalman
+filter then runs on the following point of the *fused* pose, predicted legs carry a track
+through occlusion for at most the fuser's ``max_bridge``, and a track the fuser has lost has
+no target (the robot stops) instead of a coasted one. Observations with non-finite positions
+are dropped and non-finite points ignored: nothing downstream ever sees a NaN target.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
 from agribot.navigation.localisation import PoseEstimate
+from agribot.perception.fusion import FusedPose, LowerLimbFuser
 
 
 @dataclass(frozen=True)
@@ -34,6 +42,14 @@ class TrackerConfig:
     gate_max: float = 25.0  # a person unseen for long may be anywhere they could have walked
     point_sigma: float = 0.06  # following-point measurement noise
     accel_sigma: float = 1.0  # white-noise acceleration of a walking person [m/s^2]
+    # With lower-limb fusion the point no longer carries hidden joints' leaf depths, so it is
+    # trusted more and the filter lags less (measured by `agribot eval tracking`).
+    fused_point_sigma: float = 0.03
+    fused_accel_sigma: float = 2.0
+    anchor_sigma: float = 0.15  # [m] visible-joint anchor, used (with fusion) while there are no legs
+    second_gate: float = 1.5  # [m] wider gate for observations left over by recently seen tracks
+    recent: float = 1.0  # [s] a track seen this recently is associated first
+    stale_exclusion: float = 3.0  # [m] long-unseen tracks never take detections this near a recent one
     outlier_sigmas: float = 4.0  # reject KF updates beyond this many innovation sigmas
     lost_after: float = 1.0  # target lost after this long without a following point
     drop_in_view: float = 4.0  # delete a visible-but-undetected track after this
@@ -69,6 +85,9 @@ class Track:
     hits: int = 1
     last_person: int = -1  # ground truth of the latest detection (evaluation only)
     person_votes: Counter[int] = field(default_factory=Counter)
+    fuser: LowerLimbFuser | None = None  # lower-limb fusion state (when enabled)
+    fused: FusedPose | None = None  # this tick's fused lower limbs (when enabled)
+    anchor: np.ndarray | None = None  # world (x, y) of the latest matched observation's anchor [m]
 
     @property
     def position(self) -> np.ndarray:
@@ -101,18 +120,24 @@ def world_to_robot(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
 class PersonTracker:
     """Multi-person tracker; ``update`` once per tick."""
 
-    def __init__(self, config: TrackerConfig, tick: float) -> None:
+    def __init__(self, config: TrackerConfig, tick: float,
+                 fuser_factory: Callable[[], LowerLimbFuser] | None = None) -> None:  # fmt: skip
         self.config = config
         self.tick = tick
+        self.fuser_factory = fuser_factory
         self.tracks: dict[int, Track] = {}
         self._next_id = 1
         self._F = np.array([[1, tick, 0, 0], [0, 1, 0, 0], [0, 0, 1, tick], [0, 0, 0, 1]], float)
-        q = Q_discrete_white_noise(dim=2, dt=tick, var=config.accel_sigma**2)
+        fused = fuser_factory is not None
+        accel = config.fused_accel_sigma if fused else config.accel_sigma
+        point_sigma = config.fused_point_sigma if fused else config.point_sigma
+        q = Q_discrete_white_noise(dim=2, dt=tick, var=accel**2)
         self._Q = np.zeros((4, 4))
         self._Q[:2, :2] = q
         self._Q[2:, 2:] = q
         self._H = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
-        self._R = np.eye(2) * config.point_sigma**2
+        self._R = np.eye(2) * point_sigma**2
+        self._R_anchor = np.eye(2) * config.anchor_sigma**2
 
     def _new_kf(self, xy: np.ndarray) -> KalmanFilter:
         kf = KalmanFilter(dim_x=4, dim_z=2)
@@ -122,56 +147,64 @@ class PersonTracker:
         return kf
 
     def update(
-        self, t: float, observations: list[Observation], in_view: Callable[[np.ndarray], bool]
+        self, t: float, observations: list[Observation], in_view: Callable[[np.ndarray], bool],
+        pose: PoseEstimate | None = None,
     ) -> list[int]:
         """Predict every track to ``t``, associate ``observations``, update and prune.
 
         ``in_view(xy) -> bool`` says whether a world point should be visible to the camera.
-        Returns the ids of tracks deleted this tick.
+        ``pose`` (the robot's pose estimate) is required when lower-limb fusion is enabled:
+        the fuser keeps its history in the world frame. Returns the ids of tracks deleted
+        this tick.
         """
         cfg = self.config
+        if self.fuser_factory is not None and pose is None:
+            raise ValueError("lower-limb fusion needs the robot pose in PersonTracker.update")
+        observations = [ob for ob in observations if np.isfinite(ob.world).all()]
         for tr in self.tracks.values():
             if t - tr.last_point > cfg.lost_after:
                 tr.kf.x[[1, 3]] = 0.0  # unobserved people are assumed to have stopped
             tr.kf.predict()
-        ids = list(self.tracks)
-        matched: dict[int, int] = {}
-        if ids and observations:
-            cost = np.full((len(ids), len(observations)), 1e6)
-            for i, tid in enumerate(ids):
-                tr = self.tracks[tid]
-                gate = min(cfg.gate + cfg.gate_growth * (t - tr.last_seen), cfg.gate_max)
-                pos = tr.position
-                for j, ob in enumerate(observations):
-                    d = float(np.hypot(*(ob.world - pos)))
-                    if d <= gate:
-                        cost[i, j] = d
-            rows, cols = linear_sum_assignment(cost)
-            matched = {int(c): ids[r] for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e6}
+        matched = self._associate(t, observations)
+        seen: set[int] = set()
         for j, ob in enumerate(observations):
             tid = matched.get(j)
+            point = self._measured_point(ob, tid, t, pose)
             if tid is None:
                 tid = self._next_id
                 self._next_id += 1
-                last_point = t if ob.point is not None else -math.inf
-                self.tracks[tid] = Track(tid, self._new_kf(ob.world), t, t, last_point, ob.skeleton)
+                fuser = self.fuser_factory() if self.fuser_factory is not None else None
+                fused = fuser.step(t, ob.skeleton, pose) if fuser is not None and pose is not None else None
+                if fuser is not None:
+                    point = None if fused is None or fused.point is None else robot_to_world(fused.point, pose)
+                start = point if point is not None else ob.world
+                last_point = t if point is not None else -math.inf
+                self.tracks[tid] = Track(tid, self._new_kf(start), t, t, last_point, ob.skeleton,
+                                         fuser=fuser, fused=fused)  # fmt: skip
+                if fuser is not None:
+                    self.tracks[tid].anchor = ob.world.copy()
             else:
                 tr = self.tracks[tid]
                 tr.hits += 1
                 tr.last_seen = t
                 tr.skeleton = ob.skeleton
-                if ob.point is not None:
-                    y = ob.world - self._H @ tr.kf.x
-                    s = self._H @ tr.kf.P @ self._H.T + self._R
-                    m2 = float(y @ np.linalg.solve(s, y))
-                    if m2 <= cfg.outlier_sigmas**2 or t - tr.last_point > cfg.lost_after:
-                        if m2 > cfg.outlier_sigmas**2:  # re-acquired after a gap: reset
-                            tr.kf = self._new_kf(ob.world)
-                        else:
-                            tr.kf.update(ob.world)
-                        tr.last_point = t
+                if point is not None:
+                    self._correct(tr, point, t)
+                elif tr.fuser is not None:
+                    # No usable legs (yet): keep the track's position on the person for
+                    # association, but do not refresh the target -- there is nothing to follow.
+                    tr.kf.update(ob.world, R=self._R_anchor)
+                if tr.fuser is not None:
+                    tr.anchor = ob.world.copy()
+            seen.add(tid)
             self.tracks[tid].person_votes[ob.person] += 1
             self.tracks[tid].last_person = ob.person
+        if self.fuser_factory is not None and pose is not None:
+            for tid, tr in self.tracks.items():  # undetected this tick: predicted legs only
+                if tid not in seen and tr.fuser is not None:
+                    tr.fused = tr.fuser.step(t, None, pose)
+                    if tr.fused.point is not None:
+                        self._correct(tr, robot_to_world(tr.fused.point, pose), t)
         dropped = []
         for tid, tr in list(self.tracks.items()):
             unseen = t - tr.last_seen
@@ -181,10 +214,95 @@ class PersonTracker:
                 dropped.append(tid)
         return dropped
 
+    def _associate(self, t: float, observations: list[Observation]) -> dict[int, int]:
+        """Observation index -> track id, in three stages of decreasing trust.
+
+        1. Tracks seen within ``recent`` seconds, gated on distance to their predicted
+           position (or, with fusion, their latest anchor: a filter following predicted legs
+           may drift while the person is still where their seen joints were).
+        2. Observations left over, to recent tracks left over, with the wider ``second_gate``
+           (a noisy anchor, e.g. joints behind a row reported at the row's depth).
+        3. Only then tracks unseen for longer, with gates growing at walking speed -- and never
+           with an observation within ``stale_exclusion`` of a recently seen track: that one
+           is most likely the recent person seen noisily (depth noise grows with range
+           squared), and starts a track of its own if nothing else takes it.
+
+        The order is what keeps identities: a person just seen keeps their detection instead
+        of a long-unseen track, whose gate spans metres, taking it (which would swap the lock).
+        """
+        cfg = self.config
+        matched: dict[int, int] = {}
+        recent = [tid for tid, tr in self.tracks.items() if t - tr.last_seen <= cfg.recent]
+        stale = [tid for tid in self.tracks if tid not in recent]
+
+        def gate_of(tr: Track) -> float:
+            return min(cfg.gate + cfg.gate_growth * (t - tr.last_seen), cfg.gate_max)
+
+        for ids, gate in ((recent, gate_of), (recent, lambda tr: cfg.second_gate), (stale, gate_of)):
+            free_obs = [j for j in range(len(observations)) if j not in matched]
+            if ids is stale:
+                free_obs = [j for j in free_obs if not any(
+                    np.hypot(*(observations[j].world - self.tracks[r].position)) < cfg.stale_exclusion
+                    for r in recent)]  # fmt: skip
+            taken = set(matched.values())
+            free = [tid for tid in ids if tid not in taken]
+            if not free_obs or not free:
+                continue
+            cost = np.full((len(free), len(free_obs)), 1e6)
+            for i, tid in enumerate(free):
+                tr = self.tracks[tid]
+                g = gate(tr)
+                for k, j in enumerate(free_obs):
+                    d = float(np.hypot(*(observations[j].world - tr.position)))
+                    if tr.anchor is not None:
+                        d = min(d, float(np.hypot(*(observations[j].world - tr.anchor))))
+                    if d <= g:
+                        cost[i, k] = d
+            rows, cols = linear_sum_assignment(cost)
+            for r, c in zip(rows, cols, strict=True):
+                if cost[r, c] < 1e6:
+                    matched[free_obs[c]] = free[r]
+        return matched
+
+    def _measured_point(self, ob: Observation, tid: int | None, t: float,
+                        pose: PoseEstimate | None) -> np.ndarray | None:  # fmt: skip
+        """World (x, y) of this observation's following point for an existing track ``tid``:
+        the fused point when fusion is on, else the observed one; None when there is none."""
+        if tid is None:
+            return None
+        tr = self.tracks[tid]
+        if tr.fuser is not None and pose is not None:
+            tr.fused = tr.fuser.step(t, ob.skeleton, pose)
+            return None if tr.fused.point is None else robot_to_world(tr.fused.point, pose)
+        if ob.point is None or not np.isfinite(ob.point).all():
+            return None
+        return ob.world
+
+    def _correct(self, tr: Track, point: np.ndarray, t: float) -> None:
+        """Kalman update with a following point (world x, y), gated on the innovation."""
+        cfg = self.config
+        y = point - self._H @ tr.kf.x
+        s = self._H @ tr.kf.P @ self._H.T + self._R
+        m2 = float(y @ np.linalg.solve(s, y))
+        if m2 <= cfg.outlier_sigmas**2 or t - tr.last_point > cfg.lost_after:
+            if m2 > cfg.outlier_sigmas**2:  # re-acquired after a gap: reset
+                tr.kf = self._new_kf(point)
+            else:
+                tr.kf.update(point)
+            tr.last_point = t
+
     def target_ok(self, tid: int | None, t: float) -> bool:
-        """Whether track ``tid`` has a following point fresh enough to drive to."""
+        """Whether track ``tid`` has a following point fresh enough to drive to.
+
+        With fusion, a track whose fuser has lost the person (or never had a usable pose) has
+        no target at all: the predictor could not bridge the gap, so nothing is coasted.
+        """
         tr = self.tracks.get(tid) if tid is not None else None
-        return tr is not None and t - tr.last_point <= self.config.lost_after
+        if tr is None:
+            return False
+        if tr.fuser is not None and (tr.fused is None or tr.fused.point is None):
+            return False
+        return t - tr.last_point <= self.config.lost_after
 
     def confirmed(self) -> list[Track]:
         return [tr for tr in self.tracks.values() if tr.hits >= self.config.confirm_hits]

@@ -9,6 +9,8 @@ from typing import Any
 import numpy as np
 
 from agribot import mission as ms
+from agribot.report.following import pool, table_iv_counts
+from agribot.report.navigation import navigation_metrics
 from agribot.report.recorder import Recorder
 
 
@@ -85,11 +87,16 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "accepted_from_others": rec.accepted_from_others,
         "safety_interventions": sum(e["type"] == "safety" for e in ev),
         "collisions": sum(e["type"] == "collision" for e in ev),
+        "identity_switches": rec.identity_switches,
+        "locked_switches": rec.locked_switches,
+        "followed_workers": sorted({w for w in rec.series.followed if w}),
         "min_gap_m": float(np.min(s.min_gap)) if len(s.min_gap) else math.inf,
         "min_clearance_m": float(np.min(s.clearance)) if len(s.clearance) else math.inf,
         "max_speed_mps": float(np.max(np.abs(s.v))) if len(s.v) else 0.0,
         "site_reached_s": reached,
         "follow_distance_error": follow_errors(rec, 3.0),
+        "navigation": navigation_metrics(rec),
+        "table_iv": pool([table_iv_counts(rec)]),
         "wall_time_s": rec.wall_time,
         "real_time_factor": (m.duration / rec.wall_time) if rec.wall_time > 0 else None,
     }
@@ -135,6 +142,14 @@ def check(rec: Recorder, exp: Any) -> Check:
     if isinstance(exp, ms.ExpectNoCollision):
         n = sum(e["type"] == "collision" for e in rec.events)
         return Check("no collision", (n == 0) == exp.no_collision, f"{n} collisions")
+    if isinstance(exp, ms.ExpectIdentitySwitches):
+        n = rec.identity_switches
+        return Check(f"identity switches <= {exp.identity_switches}", n <= exp.identity_switches,
+                     f"{n} switches ({rec.locked_switches} of the locked track)")  # fmt: skip
+    if isinstance(exp, ms.ExpectFollowedOnly):
+        who = sorted({w for w in s.followed if w})
+        ok = who == [exp.followed_only]
+        return Check(f"followed only {exp.followed_only}", ok, f"followed: {', '.join(who) or 'nobody'}")
     raise TypeError(f"unknown expectation {exp!r}")
 
 

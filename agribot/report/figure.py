@@ -60,6 +60,9 @@ def render_report(rec: Recorder, path: Path) -> None:
             ax_map.plot(arr[:, 0], arr[:, 1], "-", color="#6d4c41", lw=1, alpha=0.8)
             ax_map.annotate(wid, arr[0], textcoords="offset points", xytext=(4, 4), color="#6d4c41")
             ax_map.plot(*arr[0], "o", color="#6d4c41", ms=4)
+    for k, (_, mode, plan) in enumerate(getattr(rec, "plans", [])):  # planned paths, dashed
+        ax_map.plot(plan[:, 0], plan[:, 1], "--o", color=MODE_COLOURS.get(mode, "k"), lw=1.2, ms=2.5,
+                    alpha=0.9, label="planned path" if k == 0 else None)  # fmt: skip
     for a, b_, mode in _mode_spans(s.t, s.mode):
         sel = (s.t >= a) & (s.t <= b_)
         ax_map.plot(s.x[sel], s.y[sel], "-", color=MODE_COLOURS.get(mode, "k"), lw=2.5)

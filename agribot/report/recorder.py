@@ -3,7 +3,10 @@
 Events (``events.jsonl``, one JSON object per line, in time order):
 ``mode_change`` (from, to, why), ``command_accepted`` / ``command_ignored`` (track, worker,
 gesture, command, why), ``safety`` (the governor's interventions when they change),
-``collision``. Ground truth (who a track really is, true distances) is used here only.
+``collision``, ``plan`` (mode, points, length_m: a new planned path),
+``identity_switch`` (track, from, to, locked: a confirmed track's detections
+now come from a different real person than before). Ground truth (who a track really is,
+true distances) is used here only.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ class Series:
     min_gap: list[float] = field(default_factory=list)  # robot outline -> nearest person [m]
     clearance: list[float] = field(default_factory=list)  # robot outline -> nearest solid box [m]
     workers: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+    followed: list[str] = field(default_factory=list)  # who the locked track saw while following ("" else)
 
 
 class Recorder:
@@ -56,6 +60,11 @@ class Recorder:
         self.accepted_from_others = 0  # commands obeyed from someone other than the lock owner
         self._lock_owner = ""
         self.wall_time = 0.0
+        self.plans: list[tuple[float, str, np.ndarray]] = []  # (t [s], mode, planned path (N, 2) [m])
+        self._last_path: np.ndarray | None = None
+        self.identity_switches = 0  # a confirmed track's detections changed real person
+        self.locked_switches = 0  # ... of the locked track
+        self._track_person: dict[int, int] = {}
 
     def _worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
         tr = tracker.tracks.get(track_id) if track_id is not None else None
@@ -81,6 +90,12 @@ class Recorder:
                     self._lock_owner = performer
                 elif d.accepted and performer != self._lock_owner:
                     self.accepted_from_others += 1
+        if goal.path is not None and goal.path is not self._last_path:  # a new (re)plan
+            self._last_path = goal.path
+            self.plans.append((t, mode.value, goal.path))
+            self.events.append({"t": t, "type": "plan", "mode": mode.value, "points": len(goal.path),
+                                "length_m": round(float(np.linalg.norm(np.diff(goal.path, axis=0), axis=1).sum()), 2),
+                                "why": goal.reason})  # fmt: skip
         if mode is not self._mode:
             why = next((d.reason for d in reversed(decisions) if d.accepted), goal.reason)
             self.events.append({"t": t, "type": "mode_change",
@@ -92,6 +107,13 @@ class Recorder:
                 self.events.append({"t": t, "type": "safety", "rules": list(safe.interventions),
                                     "mode": mode.value})  # fmt: skip
             self._safety = safe.interventions
+
+        self.count_identity_switches(t, tracker, locked)
+        followed = ""
+        if mode is Mode.FOLLOW and locked is not None and locked in tracker.tracks:
+            lp = tracker.tracks[locked].last_person
+            followed = m.workers[lp].id if lp >= 0 else ""
+        s.followed.append(followed)
 
         gaps = []
         c, sn = math.cos(r.heading), math.sin(r.heading)
@@ -130,6 +152,22 @@ class Recorder:
         s.activity_seen.append(snap.locked_activity or "")
         s.min_gap.append(min(gaps) if gaps else math.inf)
         s.clearance.append(clearance)
+
+    def count_identity_switches(self, t: float, tracker: PersonTracker, locked: int | None) -> None:
+        """Identity switches: a confirmed track detected this tick whose real person (the
+        simulator's ground truth of its latest detection) differs from its previous one."""
+        for tr in tracker.confirmed():
+            if abs(tr.last_seen - t) > 1e-6 or tr.last_person < 0:  # not detected this tick
+                continue
+            before = self._track_person.get(tr.id)
+            if before is not None and before != tr.last_person:
+                self.identity_switches += 1
+                is_locked = tr.id == locked
+                self.locked_switches += int(is_locked)
+                self.events.append({"t": t, "type": "identity_switch", "track": tr.id,
+                                    "from": self.mission.workers[before].id,
+                                    "to": self.mission.workers[tr.last_person].id, "locked": is_locked})  # fmt: skip
+            self._track_person[tr.id] = tr.last_person
 
     def _performer(self, tracker: PersonTracker, track_id: int) -> str:
         """Who really made the gesture behind a command: the track's latest detection."""

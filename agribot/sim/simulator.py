@@ -13,12 +13,13 @@ import numpy as np
 
 from agribot.mission import Mission
 from agribot.navigation.geodesy import LocalFrame
+from agribot.navigation.gnss import gnss_model
 from agribot.sim.camera import Detection, RGBDCamera
+from agribot.sim.gnss import GnssReceiver
 from agribot.sim.robot import RobotState, SimRobot
 from agribot.sim.worker import WorkerActor, WorkerTruth
 from agribot.sim.world import Box, Occluders, boxes_from_world
 
-GNSS_PERIOD = 0.2  # [s] 5 Hz fixes
 IMU_SIGMA = 0.003  # [rad]
 
 
@@ -51,6 +52,8 @@ class Simulator:
         s_cam, s_sensor, s_rec, *s_workers = seq.spawn(3 + len(mission.workers))
         self.rng_camera = np.random.default_rng(s_cam)
         self.rng_sensor = np.random.default_rng(s_sensor)
+        self.gnss = GnssReceiver(gnss_model(mission.navigation), np.random.default_rng(s_sensor.spawn(1)[0]),
+                                 self.rng_sensor)
         self.rng_recognisers = np.random.default_rng(s_rec)
         self.boxes: list[Box] = boxes_from_world(mission.world)
         self.occluders = Occluders(self.boxes)
@@ -66,7 +69,6 @@ class Simulator:
             for w, s in zip(mission.workers, s_workers, strict=True)
         ]
         self.t = 0.0
-        self._next_gnss = 0.0
         self.truth = self._truth()
 
     def _robot_xy(self) -> tuple[float, float]:
@@ -84,10 +86,7 @@ class Simulator:
         r = self.rng_sensor
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
-        gnss = None
-        if self.t >= self._next_gnss - 1e-9:
-            self._next_gnss += GNSS_PERIOD
-            gnss = (s.x + nav.gnss_sigma * float(r.normal()), s.y + nav.gnss_sigma * float(r.normal()))
+        gnss = self.gnss.fix(self.t, s.x, s.y)
         return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss)
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Truth:

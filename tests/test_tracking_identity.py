@@ -1,0 +1,108 @@
+"""Stable identities: tracks keep their person through crossings; switches are counted and checked."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agribot.mission import MissionError, parse_mission
+from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
+from agribot.report.expectations import check, metrics
+from agribot.report.recorder import Recorder
+from agribot.sim.simulator import Simulator
+
+TWO = """name: two
+duration: 5
+workers:
+  - {id: ana, pose: [3, 0, 0]}
+  - {id: ben, pose: [3, 2, 0]}
+"""
+
+
+def _obs(xy: tuple[float, float], person: int) -> Observation:
+    skel = np.full((17, 4), np.nan)
+    skel[:, 3] = 0.0
+    skel[[11, 12], :] = [[xy[0], xy[1] + 0.1, 0.9, 0.95], [xy[0], xy[1] - 0.1, 0.9, 0.95]]
+    return Observation(skel, np.array([xy[0], xy[1], 0.9]), np.asarray(xy, float), person)
+
+
+def test_people_crossing_half_a_metre_apart_keep_their_tracks() -> None:
+    tracker = PersonTracker(TrackerConfig(), 0.1)
+    for k in range(60):
+        t = 0.1 * k
+        ana = (2.0 + 0.5 * t, 3.5)  # along the furrow
+        ben = (4.0 + 0.3, 6.5 - 0.9 * t)  # across it, passing 0.3 m beyond ana at t ~ 3.3 s
+        obs = [_obs(ana, 0), _obs(ben, 1)]
+        tracker.update(t, obs[::-1] if k % 2 else obs, lambda xy: True)  # order must not matter
+    assert len(tracker.tracks) == 2
+    for tr in tracker.tracks.values():
+        assert len(tr.person_votes) == 1, tr.person_votes  # never saw anyone else
+
+
+class _Tracks:
+    """Stands in for PersonTracker: the tracks the recorder reads."""
+
+    def __init__(self, tracks: list) -> None:  # type: ignore[type-arg]
+        self.tracks = {tr.id: tr for tr in tracks}
+
+    def confirmed(self) -> list:  # type: ignore[type-arg]
+        return list(self.tracks.values())
+
+
+def test_recorder_counts_a_swap_of_the_locked_track() -> None:
+    mission = parse_mission(TWO)
+    rec = Recorder(mission, Simulator(mission))
+    tracker = PersonTracker(TrackerConfig(), 0.1)
+    tracker.update(0.0, [_obs((3, 0), 0), _obs((3, 2), 1)], lambda xy: True)
+    tracker.update(0.1, [_obs((3, 0), 0), _obs((3, 2), 1)], lambda xy: True)
+    view = _Tracks(list(tracker.tracks.values()))
+    rec.count_identity_switches(0.1, view, locked=1)  # type: ignore[arg-type]
+    assert rec.identity_switches == 0
+    tracker.update(0.2, [_obs((3, 0), 1), _obs((3, 2), 0)], lambda xy: True)  # detections swapped people
+    rec.count_identity_switches(0.2, view, locked=1)  # type: ignore[arg-type]
+    assert rec.identity_switches == 2 and rec.locked_switches == 1
+    swaps = [e for e in rec.events if e["type"] == "identity_switch"]
+    assert {(e["from"], e["to"], e["locked"]) for e in swaps} == {("ana", "ben", True), ("ben", "ana", False)}
+
+
+def test_followed_only_and_identity_switch_expectations() -> None:
+    mission = parse_mission(TWO + "expect:\n  - {followed_only: ana}\n  - {identity_switches: 0}\n")
+    rec = Recorder(mission, Simulator(mission))
+    rec.series.followed = ["", "ana", "ana"]
+    only, switches = mission.expect
+    assert check(rec, only).passed and check(rec, switches).passed
+    rec.series.followed = ["ana", "ben"]
+    rec.identity_switches = 1
+    assert not check(rec, only).passed and "ben" in check(rec, only).detail
+    assert not check(rec, switches).passed
+
+
+def test_followed_only_names_a_worker() -> None:
+    with pytest.raises(MissionError, match="followed_only 'zoe' is not a worker id"):
+        parse_mission(TWO + "expect:\n  - {followed_only: zoe}\n")
+    with pytest.raises(MissionError):
+        parse_mission(TWO + "expect:\n  - {identity_switches: -1}\n")
+
+
+def test_metrics_report_identity_switches() -> None:
+    from agribot.runtime import MissionRunner
+
+    rec = MissionRunner(parse_mission(TWO.replace("duration: 5", "duration: 1"))).run()
+    f = metrics(rec)
+    assert f["identity_switches"] == 0 and f["locked_switches"] == 0 and f["followed_workers"] == []
+
+
+def test_a_long_unseen_locked_track_does_not_take_a_noisy_detection_of_someone_just_seen() -> None:
+    """navigate_crossing_worker's old failure: ben, far away, is seen with metre-sized depth
+    noise; ana's track, unseen for 30 s, has a gate of metres and took his detection."""
+    tracker = PersonTracker(TrackerConfig(), 0.1)
+    for k in range(5):  # both seen, then ana goes out of view
+        tracker.update(0.1 * k, [_obs((7.0, 11.5), 0), _obs((15.0, 4.5), 1)], lambda xy: True)
+    ana = next(tid for tid, tr in tracker.tracks.items() if tr.person == 0)
+
+    def in_view(xy: np.ndarray) -> bool:  # the camera now looks at ben's side of the field
+        return bool(xy[0] > 12.0)
+    for k in range(5, 300):  # ben walks north, seen all the way
+        tracker.update(0.1 * k, [_obs((15.0 + 0.006 * (k - 5), 4.5 + 0.032 * (k - 5)), 1)], in_view)
+    tracker.update(30.0, [_obs((14.7, 14.9), 1)], in_view)  # a 2.2 m jump of his anchor
+    assert tracker.tracks[ana].person_votes == {0: 5}  # ana's track never saw ben

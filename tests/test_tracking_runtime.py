@@ -1,0 +1,56 @@
+"""The runtime with leg prediction: the robot follows through short occlusion and stops when the
+predictor cannot bridge a long one (seed 001 Eq 1-2 wired through PersonTracker)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agribot.mission import parse_mission
+from agribot.runtime import MissionRunner
+
+# ana walks into tall weeds that hide her hips and knees (not her upper body) and stays there.
+WEEDS = """name: weeds
+duration: 24
+seed: 2
+world:
+  size: [20, 8]
+  occlusion_zones:
+    - {center: [9.0, 3.5], size: [6.0, 3.0], height: 1.1}
+robot:
+  pose: [1.0, 3.5, 0.0]
+perception: {following_point: hips_knees, leg_prediction: true}
+workers:
+  - id: ana
+    pose: [4.0, 3.5, 3.14159]
+    script:
+      - {at: 1, gesture: left_hand_wave}
+      - {gesture: left_hand_come}
+      - {turn: 0}
+      - {walk_to: [8.5, 3.5], speed: 0.5}
+      - {stand: 20}
+recognisers: {gesture: oracle, activity: oracle}
+"""
+
+
+def test_long_lower_body_occlusion_loses_the_target_and_the_robot_stops() -> None:
+    runner = MissionRunner(parse_mission(WEEDS))
+    assert runner.tracker.fuser_factory is not None
+    lost_at, goals_after, speeds_after = None, [], []
+    for _ in range(round(24 / 0.1)):
+        t = runner.sim.t
+        safe = runner.tick()
+        locked = runner.reader.locked_id
+        if lost_at is not None and t > lost_at + 2.0:
+            goals_after.append(runner.reader.goal.kind)
+            speeds_after.append(abs(safe.v))
+        if locked is None or runner.reader.mode.value != "follow":
+            continue
+        tr = runner.tracker.tracks.get(locked)
+        ok = runner.tracker.target_ok(locked, t)
+        if tr is not None and tr.fused is not None and tr.fused.status == "bridged":
+            assert ok and tr.fused.point is not None and np.isfinite(tr.fused.point).all()
+        if not ok and lost_at is None and t > 8.0:  # walking into the weeds, not the start-up
+            lost_at = t
+    assert lost_at is not None, "the predictor bridged a 10 s occlusion: it invented a point"
+    assert goals_after and "follow" not in goals_after
+    assert max(speeds_after) < 0.05  # stopped
