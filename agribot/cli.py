@@ -29,6 +29,7 @@ EVALUATORS = {
     "gesture": "models.gesture.evaluate",
     "activity": "models.activity.evaluate",
     "tracking": "models.tracking.evaluate",
+    "following": "agribot.report.following",
 }
 
 

@@ -8,6 +8,7 @@ module; this file only wires them in the order of design.md's data flow.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -74,6 +75,10 @@ class MissionRunner:
             m.recognisers.gesture, RecogniserContext("gesture", rng, self._truth("gesture"), m.tick))
         self.activity = activity or build_recogniser(
             m.recognisers.activity, RecogniserContext("activity", rng, self._truth("activity"), m.tick))
+        if "torch" in sys.modules:
+            # One person-sized batch per call: intra-op threads only add contention (measured:
+            # 2.9 ms per ST-GCN update on one thread, ~100 ms with two on a busy 2-core CPU).
+            sys.modules["torch"].set_num_threads(1)
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
                                            safety=m.safety, navigation=m.navigation))  # fmt: skip

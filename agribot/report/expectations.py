@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from agribot import mission as ms
+from agribot.report.following import pool, table_iv_counts
 from agribot.report.recorder import Recorder
 
 
@@ -90,6 +91,7 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "max_speed_mps": float(np.max(np.abs(s.v))) if len(s.v) else 0.0,
         "site_reached_s": reached,
         "follow_distance_error": follow_errors(rec, 3.0),
+        "table_iv": pool([table_iv_counts(rec)]),
         "wall_time_s": rec.wall_time,
         "real_time_factor": (m.duration / rec.wall_time) if rec.wall_time > 0 else None,
     }
