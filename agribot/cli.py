@@ -1,7 +1,8 @@
 """The ``agribot`` command line: run, tree, bench, train, eval.
 
 Exit codes of ``agribot run``: 0 every expectation held, 1 one failed (named), 2 the
-mission file is unusable (nothing run, nothing written).
+mission file is unusable (nothing run, nothing written), 3 the run failed inside a tick
+(the robot was stopped; the events so far are written).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from rich.table import Table
 from agribot.mission import MissionError, load_mission
 
 console = Console()
+errors = Console(stderr=True, soft_wrap=True, highlight=False)
 
 #: ``agribot train NAME`` / ``agribot eval NAME`` -> module with ``main(argv) -> int``.
 TRAINERS = {
@@ -33,18 +35,22 @@ EVALUATORS = {
 }
 
 
+#: Commands with their own argument parsing: name -> module with ``main(argv) -> int``.
+COMMANDS = {"fuzz": "agribot.fuzz", "soak": "agribot.soak"}
+
+
 def _run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from agribot.report.expectations import check_all, metrics
     from agribot.report.figure import render_report
     from agribot.report.output import write_json, write_jsonl
-    from agribot.runtime import MissionRunner
+    from agribot.runtime import MissionRunner, RunFailedError
 
     try:
         mission = load_mission(args.mission)
     except MissionError as exc:
-        console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+        errors.print(f"[bold red]error:[/] {exc}")
         return 2
     if args.duration is not None:
         mission = mission.model_copy(update={"duration": args.duration})
@@ -53,7 +59,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         runner = MissionRunner(mission)
     except (OSError, ValueError, KeyError) as exc:
-        console.print(f"[bold red]error:[/] cannot set up {args.mission}: {exc}")
+        errors.print(f"[bold red]error:[/] cannot set up {args.mission}: {exc}")
         return 2
     out = Path(args.out) if args.out else Path("runs") / mission.name
     shown = 0
@@ -78,10 +84,12 @@ def _run(args: argparse.Namespace) -> int:
 
         try:
             rec = runner.run(on_tick)
-        except Exception as exc:  # fail-safe: the robot would be stopped; say why, write nothing
-            console.print(f"[bold red]error:[/] the run stopped at t={runner.sim.t:.1f} s: "
-                          f"{type(exc).__name__}: {exc}")  # fmt: skip
-            return 1
+        except RunFailedError as exc:  # fail-safe: the robot was stopped; keep the log, say why
+            write_jsonl(out / "events.jsonl", exc.recorder.events)
+            write_json(out / "metrics.json", {"mission": mission.name, "failed_at_s": exc.t,
+                                              "error": f"{type(exc.cause).__name__}: {exc.cause}"})  # fmt: skip
+            errors.print(f"[bold red]error:[/] {exc} (robot stopped; log in {out}/events.jsonl)")
+            return 3
     rec.wall_time = time.perf_counter() - t0
     checks = check_all(rec)
     figures = metrics(rec)
@@ -157,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("train", "eval"):
         return _dispatch(TRAINERS if argv[0] == "train" else EVALUATORS, argv[0], argv[1:])
+    if argv and argv[0] in COMMANDS:
+        return int(importlib.import_module(COMMANDS[argv[0]]).main(argv[1:]))
     parser = argparse.ArgumentParser(prog="agribot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     p_run = sub.add_parser("run", help="run a YAML mission in the simulator")
@@ -172,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     p_bench = sub.add_parser("bench", help="time the pipeline and print the performance table")
     p_bench.add_argument("--json", help="write the figures to this JSON file")
     p_bench.add_argument("--quick", action="store_true", help="fewer repetitions")
+    sub.add_parser("fuzz", help="random missions under the safety monitor: agribot fuzz --n 1000")
+    sub.add_parser("soak", help="a long mission: memory and tick time over time")
     sub.add_parser("train", help="train a model: agribot train {gesture,activity,tracking} ...")
     sub.add_parser("eval", help="evaluate a model: agribot eval {gesture,activity,tracking} ...")
     args = parser.parse_args(argv)

@@ -91,6 +91,18 @@ class World(Strict):
     occlusion_zones: list[OcclusionZone] = []
     sites: dict[str, GeoPoint] = {}
 
+    @model_validator(mode="after")
+    def _sites_inside(self) -> World:
+        from agribot.navigation.geodesy import LocalFrame
+
+        frame = LocalFrame(self.origin.lat, self.origin.lon)
+        w, h = self.size
+        for name, site in self.sites.items():
+            e, n = frame.to_local(site.lat, site.lon)
+            if not (0.0 <= e <= w and 0.0 <= n <= h):
+                raise ValueError(f"site {name!r} lies at ({e:.1f}, {n:.1f}) m, outside the world (0..{w}, 0..{h})")
+        return self
+
 
 # --------------------------------------------------------------------------- robot
 
@@ -239,6 +251,8 @@ class Perception(Strict):
     joint_dropout: Annotated[float, Field(ge=0.0, le=0.9)] = 0.02  # per joint and frame
     detection_min_joints: Annotated[int, Field(ge=1, le=17)] = 5
     following_point: Literal["hips", "hips_knees"] = "hips"  # seed 000 Eq 14 | seed 001
+    stall_rate: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0  # chance per tick that the camera stalls
+    stall_duration: NonNeg = 0.5  # [s] how long a stall lasts
 
 
 class RecogniserChoice(Strict):
@@ -397,6 +411,7 @@ class Mission(Strict):
     seed: int = 0
     duration: Pos_  # simulated time [s]
     tick: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1  # [s]; 10 Hz
+    tick_jitter: Annotated[float, Field(ge=0.0, le=0.5)] = 0.0  # relative jitter of each tick's length
     world: World = World()
     robot: Robot = Robot()
     workers: list[Worker] = []
@@ -414,23 +429,8 @@ class Mission(Strict):
         ids = [w.id for w in self.workers]
         if len(set(ids)) != len(ids):
             raise ValueError(f"worker ids must be unique, got {ids}")
-        for g, c in self.gestures.items():
-            if g not in GESTURES:
-                raise ValueError(f"gestures: unknown gesture {g!r}; known: {', '.join(sorted(GESTURES))}")
-            if c not in COMMANDS:
-                raise ValueError(f"gestures: unknown command {c!r} for {g!r}; known: {', '.join(COMMANDS)}")
         if self.navigation.site is not None and self.navigation.site not in self.world.sites:
             raise ValueError(f"navigation.site {self.navigation.site!r} is not among world.sites")
-        from agribot.navigation.geodesy import LocalFrame  # local import: pymap3d is heavy-ish
-
-        frame = LocalFrame(self.world.origin.lat, self.world.origin.lon)
-        w, h = self.world.size
-        for name, site in self.world.sites.items():
-            e, n = frame.to_local(site.lat, site.lon)
-            if not (0.0 <= e <= w and 0.0 <= n <= h):
-                raise ValueError(
-                    f"site {name!r} lies at ({e:.1f}, {n:.1f}) m, outside the world (0..{w}, 0..{h})"
-                )
         sites = set(self.world.sites) | {"nav_start"}
         for exp in self.expect:
             if isinstance(exp, ExpectReached) and exp.reached not in sites:
@@ -438,6 +438,16 @@ class Mission(Strict):
             if isinstance(exp, ExpectLocked) and exp.locked is not None and exp.locked not in ids:
                 raise ValueError(f"expect: locked {exp.locked!r} is not a worker id")
         return self
+
+    @field_validator("gestures")
+    @classmethod
+    def _known_gestures(cls, mapping: dict[str, str]) -> dict[str, str]:
+        for g, c in mapping.items():
+            if g not in GESTURES:
+                raise ValueError(f"unknown gesture {g!r}; known: {', '.join(sorted(GESTURES))}")
+            if c not in COMMANDS:
+                raise ValueError(f"unknown command {c!r} for {g!r}; known: {', '.join(COMMANDS)}")
+        return mapping
 
     def command_map(self) -> dict[str, str]:
         """Gesture -> command: seed 002 defaults with this mission's overrides."""

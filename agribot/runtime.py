@@ -17,6 +17,7 @@ import py_trees
 
 from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
+from agribot.control.monitor import InvariantMonitor
 from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
 from agribot.mission import Mission
@@ -88,6 +89,9 @@ class MissionRunner:
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate)
         self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid, m.tick)
         self.recorder = Recorder(mission, self.sim)
+        self.monitor = InvariantMonitor(m.safety, m.robot)
+        self.rng_clock = np.random.default_rng([m.seed, 0xC10C])
+        self._dt_last = m.tick
         cam = m.robot.camera
         self._half_fov = math.atan2(cam.size[0] / 2.0, cam.fx)
         self._resets = sorted(e.at for e in m.robot.operator if e.reset_estop)
@@ -139,19 +143,21 @@ class MissionRunner:
         frame = self.sim.sense()
         clock.lap("sim")
 
-        self.localiser.predict(frame.odometry_v, frame.imu_heading, self.dt)
+        self.localiser.predict(frame.odometry_v, frame.imu_heading, self._dt_last)
         if frame.gnss is not None:
             self.localiser.correct(frame.gnss)
         pose = self.localiser.pose
-        obs = self._observations(frame, pose)
-        self._last_frame_t = frame.t
-        for tid in self.tracker.update(t, obs, self._in_view(pose)):
-            self.gesture.forget(tid)
-            self.activity.forget(tid)
-            self.gate.forget(tid)
+        if frame.camera_fresh:  # a stalled camera says nothing: no misses are counted either
+            obs = self._observations(frame, pose)
+            self._last_frame_t = frame.t
+            for tid in self.tracker.update(t, obs, self._in_view(pose)):
+                self.gesture.forget(tid)
+                self.activity.forget(tid)
+                self.gate.forget(tid)
         clock.lap("perception")
 
         locked = self.reader.locked_id if self.reader.exists("locked_id") else None
+        locked_before = locked
         commands: list[CommandEvent] = []
         for tr in self.tracker.confirmed():
             if tr.last_seen != t:
@@ -208,7 +214,16 @@ class MissionRunner:
         clock.lap("control")
         self.recorder.tick(snap, mode, goal, self.reader.decisions, locked, safe, self.tracker)
         self.recorder.nav_start = self.reader.nav_start
-        self.sim.step(safe.v, safe.w, self.dt)
+        lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
+        broken = self.monitor.check(t, mode, self.reader.decisions, safe, gaps, locked_before, lost,
+                                    self.recorder.series.clearance[-1], self.recorder.series.min_gap[-1])
+        if broken:
+            self.recorder.violation(t, broken)
+        dt = self.dt
+        if m.tick_jitter > 0.0:
+            dt *= 1.0 + m.tick_jitter * (2.0 * float(self.rng_clock.random()) - 1.0)
+        self._dt_last = dt
+        self.sim.step(safe.v, safe.w, dt)
         if self.profile:
             self.times.append(TickTimes(**clock.laps))
         return safe
@@ -227,14 +242,32 @@ class MissionRunner:
         return 0.0, 0.0
 
     def run(self, on_tick: Callable[[float], None] | None = None) -> Recorder:
-        """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars)."""
-        steps = round(self.mission.duration / self.dt)
-        for _ in range(steps):
-            self.tick()
+        """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars).
+
+        Fail-safe: an exception inside a tick commands a stop, is logged as a ``failure``
+        event and ends the run with :class:`RunFailedError` (carrying the partial record).
+        """
+        end = self.mission.duration - 1e-9
+        while self.sim.t < end:
+            try:
+                self.tick()
+            except Exception as exc:
+                self.sim.robot.stop()
+                self.recorder.failure(self.sim.t, exc)
+                self.recorder.finish()
+                raise RunFailedError(self.sim.t, exc, self.recorder) from exc
             if on_tick is not None:
                 on_tick(self.sim.t)
         self.recorder.finish()
         return self.recorder
+
+
+class RunFailedError(RuntimeError):
+    """A tick raised: the robot was stopped and the run ended at ``t`` [s]."""
+
+    def __init__(self, t: float, cause: BaseException, recorder: Recorder) -> None:
+        super().__init__(f"the run stopped at t={t:.1f} s: {type(cause).__name__}: {cause}")
+        self.t, self.cause, self.recorder = t, cause, recorder
 
 
 class _Clock:

@@ -93,3 +93,14 @@ def test_kinect_mapping_puts_head_on_nose_and_drops_eyes() -> None:
     assert coco[0, 0, :3] == pytest.approx(joints[0, 3])  # head -> nose
     assert coco[0, 11, :3] == pytest.approx(joints[0, 12])  # hip_left
     assert coco[0, 1, 3] == 0 and np.isnan(coco[0, 1, 0])
+
+
+def test_nan_and_infinite_depths_become_missing_joints() -> None:
+    cam = Camera()
+    kp = np.tile([320.0, 240.0, 0.9], (17, 1))
+    depth = np.full(17, np.inf)
+    depth[0] = -1.0
+    frame = keypoints_to_robot(kp, depth, cam)
+    assert np.isnan(frame[:, :3]).all() and (frame[:, 3] == 0).all()
+    assert following_point(frame, "hips") is None
+    assert following_point(frame, "hips_knees") is None

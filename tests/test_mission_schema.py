@@ -53,3 +53,25 @@ def test_cli_exits_2_and_writes_nothing_on_a_bad_mission(tmp_path: Path) -> None
     assert main(["run", str(bad), "--out", str(out), "--quiet"]) == 2
     assert not out.exists()
     assert main(["run", str(tmp_path / "missing.yaml"), "--quiet"]) == 2
+
+
+BAD_CASES = {
+    "yaml_syntax": "name: x\nduration: [1, 2\n",
+    "schema_type": "name: x\nduration: soon\n",
+    "unknown_gesture": GOOD + "workers:\n  - {id: a, pose: [0, 0, 0], script: [{gesture: jazz_hands}]}\n",
+    "unknown_command": GOOD + "gestures: {left_hand_wave: teleport}\n",
+    "intrinsics": GOOD + "robot: {camera: {fx: 10}}\n",
+    "site_outside": GOOD + "world: {size: [10, 10], sites: {far: {lat: 39.5, lon: 22.9420}}}\n",
+    "not_a_mapping": "- just\n- a list\n",
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CASES))
+def test_every_bad_mission_is_refused_cleanly(case: str, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / f"{case}.yaml"
+    path.write_text(BAD_CASES[case])
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err
+    assert f"{case}.yaml:" in err and "error" in err

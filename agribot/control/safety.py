@@ -127,7 +127,13 @@ class SafetyGovernor:
             v = math.copysign(cap, v)
         moving = v != 0.0 or w != 0.0
         after = self._clearance_after(pose, v, w) if moving else math.inf
-        if after <= 0.02 and after < here:
-            why.append("obstacle ahead")
-            v, w = 0.0, 0.0
+        if after < here:  # approaching a solid box: keep the speed from which it can still brake
+            a, dt = r.max_accel, self.tick
+            v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * max(here - 0.05, 0.0))
+            if abs(v) > v_ok:
+                why.append(f"obstacle {here:.2f} m: braking")
+                v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
+            if after <= 0.02:
+                why.append("obstacle ahead")
+                v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))

@@ -62,7 +62,8 @@ def keypoints_to_robot(
     NaN coordinates and confidence 0.
     """
     u, v, conf = keypoints[:, 0], keypoints[:, 1], keypoints[:, 2]
-    xyz = level_to_robot(level(deproject(u, v, depth, cam), math.radians(cam.pitch_deg)), cam.height)
+    with np.errstate(invalid="ignore", over="ignore"):  # non-finite inputs are masked below
+        xyz = level_to_robot(level(deproject(u, v, depth, cam), math.radians(cam.pitch_deg)), cam.height)
     out = np.empty((keypoints.shape[0], 4))
     out[:, :3] = xyz
     out[:, 3] = conf

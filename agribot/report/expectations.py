@@ -86,6 +86,7 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "accepted_from_others": rec.accepted_from_others,
         "safety_interventions": sum(e["type"] == "safety" for e in ev),
         "collisions": sum(e["type"] == "collision" for e in ev),
+        "invariant_violations": _violations(ev),
         "min_gap_m": float(np.min(s.min_gap)) if len(s.min_gap) else math.inf,
         "min_clearance_m": float(np.min(s.clearance)) if len(s.clearance) else math.inf,
         "max_speed_mps": float(np.max(np.abs(s.v))) if len(s.v) else 0.0,
@@ -95,6 +96,18 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "wall_time_s": rec.wall_time,
         "real_time_factor": (m.duration / rec.wall_time) if rec.wall_time > 0 else None,
     }
+
+
+def _violations(events: list[dict[str, Any]]) -> dict[str, int]:
+    """Ticks on which each safety invariant was broken."""
+    from agribot.control.monitor import INVARIANTS
+
+    counts = dict.fromkeys(INVARIANTS, 0)
+    for e in events:
+        if e["type"] == "violation":
+            for name in e["invariants"]:
+                counts[name] += 1
+    return counts
 
 
 def check(rec: Recorder, exp: Any) -> Check:

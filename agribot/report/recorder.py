@@ -131,6 +131,15 @@ class Recorder:
         s.min_gap.append(min(gaps) if gaps else math.inf)
         s.clearance.append(clearance)
 
+    def violation(self, t: float, invariants: list[str]) -> None:
+        """Log safety invariants broken at ``t`` (see :mod:`agribot.control.monitor`)."""
+        self.events.append({"t": round(t, 6), "type": "violation", "invariants": invariants})
+
+    def failure(self, t: float, exc: BaseException) -> None:
+        """Log the exception that ended the run; the robot was commanded to stop."""
+        self.events.append({"t": round(t, 6), "type": "failure", "error": f"{type(exc).__name__}: {exc}",
+                            "action": "stop commanded, run ended"})  # fmt: skip
+
     def _performer(self, tracker: PersonTracker, track_id: int) -> str:
         """Who really made the gesture behind a command: the track's latest detection."""
         tr = tracker.tracks.get(track_id)

@@ -45,6 +45,11 @@ class SimRobot:
         self.state = RobotState(x, y, heading, v, w)
         return self.state
 
+    def stop(self) -> None:
+        """Emergency halt of the simulated base (the fail-safe's stop command)."""
+        s = self.state
+        self.state = RobotState(s.x, s.y, s.heading, 0.0, 0.0)
+
     def footprint(self, state: RobotState | None = None) -> np.ndarray:
         """Points on the outline of the robot's rectangle in the world frame, shape (N, 2)."""
         s = state or self.state

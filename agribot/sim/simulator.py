@@ -31,6 +31,7 @@ class SensorFrame:
     odometry_v: float  # measured forward speed [m/s]
     imu_heading: float  # [rad]
     gnss: tuple[float, float] | None  # local (x, y) fix [m], None between fixes
+    camera_fresh: bool = True  # False while the camera stalls (no new frame this tick)
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,7 @@ class Simulator:
         ]
         self.t = 0.0
         self._next_gnss = 0.0
+        self._stall_until = -1.0
         self.truth = self._truth()
 
     def _robot_xy(self) -> tuple[float, float]:
@@ -78,17 +80,24 @@ class Simulator:
     def sense(self) -> SensorFrame:
         """Sensor readings at the current time."""
         s = self.robot.state
-        people = [w.joints for w in self.truth.workers]
-        detections = self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders)
-        nav = self.mission.navigation
+        per = self.mission.perception
         r = self.rng_sensor
+        if per.stall_rate > 0.0 and self.t >= self._stall_until and float(r.random()) < per.stall_rate:
+            self._stall_until = self.t + per.stall_duration
+        fresh = self.t >= self._stall_until
+        people = [w.joints for w in self.truth.workers]
+        detections = (
+            self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders) if fresh else []
+        )
+        nav = self.mission.navigation
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
         gnss = None
         if self.t >= self._next_gnss - 1e-9:
             self._next_gnss += GNSS_PERIOD
             gnss = (s.x + nav.gnss_sigma * float(r.normal()), s.y + nav.gnss_sigma * float(r.normal()))
-        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss)
+        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
+                           fresh)  # fmt: skip
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Truth:
         """Apply the robot command for ``dt`` [s] and advance every worker."""

@@ -1,0 +1,176 @@
+"""Fuzzed missions: random worlds, scripts, noise and faults; ``agribot fuzz`` counts violations.
+
+``random_mission(seed)`` builds a valid mission from one integer: 1-3 workers whose scripts
+mix walks, harvesting and gestures by the locked worker and by others at random times,
+pixel/depth noise, joint dropouts, foliage occlusion, oracle recognisers with flicker and
+false positives, camera stalls and tick-time jitter. The safety monitor
+(:mod:`agribot.control.monitor`) checks every tick; a run that raises counts as ``crash``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+from agribot.control.monitor import INVARIANTS
+from agribot.gestures import GESTURES
+from agribot.mission import Mission
+from agribot.navigation.geodesy import LocalFrame
+from agribot.report.output import write_json
+
+ORIGIN = (39.3621, 22.9420)
+SIZE = (30.0, 16.0)
+
+
+def _point(rng: np.random.Generator, lo_x: float = 3.0) -> list[float]:
+    return [float(rng.uniform(lo_x, SIZE[0] - 2.0)), float(rng.uniform(2.5, SIZE[1] - 2.5))]
+
+
+def _script(rng: np.random.Generator, duration: float) -> list[dict[str, Any]]:
+    gestures = sorted(GESTURES)
+    steps: list[dict[str, Any]] = []
+    t = float(rng.uniform(0.0, 3.0))
+    while t < duration:
+        kind = rng.random()
+        if kind < 0.45:
+            steps.append({"at": round(t, 1), "gesture": gestures[int(rng.integers(len(gestures)))],
+                          "for": float(rng.uniform(0.8, 3.0))})  # fmt: skip
+            t += 3.5
+        elif kind < 0.7:
+            speed = float(rng.uniform(0.3, 1.2))
+            steps.append({"walk_to": _point(rng), "speed": speed})
+            t += 8.0
+        elif kind < 0.85:
+            steps.append({"turn": "robot"})
+            t += 1.0
+        elif kind < 0.95:
+            steps.append({"harvest": ["standing", "semi_squat", "crouch"][int(rng.integers(3))],
+                          "side": "left" if rng.random() < 0.5 else "right", "for": float(rng.uniform(2, 8))})
+            steps.append({"transition": {}})
+            steps.append({"load": {"for": float(rng.uniform(1, 4))}})
+            t += 12.0
+        else:
+            steps.append({"stand": float(rng.uniform(1, 4))})
+            t += 3.0
+    return steps
+
+
+def random_mission(seed: int) -> Mission:
+    """A valid random mission, the same for the same ``seed``."""
+    rng = np.random.default_rng([seed, 0xF022])
+    duration = float(rng.uniform(25.0, 50.0))
+    rows = []
+    if rng.random() < 0.6:
+        y = float(rng.uniform(4.0, 12.0))
+        rows = [{"from": [6.0, y], "to": [26.0, y], "width": 0.8, "height": float(rng.uniform(0.8, 1.8))}]
+    zones = [{"center": _point(rng), "size": [3.0, 1.5], "height": 0.8}] if rng.random() < 0.4 else []
+    frame = LocalFrame(*ORIGIN)
+    site = frame.to_geodetic(*_point(rng, 10.0))
+    workers = []
+    for i in range(int(rng.integers(1, 4))):
+        x, y = _point(rng, 4.0)
+        workers.append({"id": f"w{i}", "height": float(rng.uniform(1.5, 1.95)), "pose": [x, y, float(np.pi)],
+                        "script": _script(rng, duration)})  # fmt: skip
+    noisy = sorted(GESTURES)
+    confusion = {"standing": {noisy[int(rng.integers(len(noisy)))]: float(rng.uniform(0.0, 0.02))}}
+    data = {
+        "name": f"fuzz_{seed}",
+        "seed": int(seed),
+        "duration": duration,
+        "tick_jitter": float(rng.uniform(0.0, 0.2)),
+        "world": {"origin": {"lat": ORIGIN[0], "lon": ORIGIN[1]}, "size": list(SIZE), "rows": rows,
+                  "occlusion_zones": zones, "sites": {"site": {"lat": site[0], "lon": site[1]}}},
+        "robot": {"pose": [2.0, float(rng.uniform(3.0, 13.0)), 0.0]},
+        "workers": workers,
+        "perception": {"pixel_sigma": float(rng.uniform(0.5, 4.0)), "depth_sigma": float(rng.uniform(0.002, 0.02)),
+                       "joint_dropout": float(rng.uniform(0.0, 0.15)), "stall_rate": float(rng.uniform(0.0, 0.03)),
+                       "following_point": "hips" if rng.random() < 0.5 else "hips_knees"},
+        "recognisers": {
+            "gesture": {"family": "oracle", "delay": float(rng.uniform(0.1, 0.8)),
+                        "flicker": float(rng.uniform(0.0, 0.05)), "confusion": confusion},
+            "activity": {"family": "oracle", "delay": float(rng.uniform(0.1, 0.8)),
+                         "flicker": float(rng.uniform(0.0, 0.05))},
+        },
+    }  # fmt: skip
+    return Mission.model_validate(data)
+
+
+def run_one(seed: int) -> dict[str, Any]:
+    """Run fuzz mission ``seed``; returns its violation counts (and ``crash`` if it raised)."""
+    from agribot.runtime import MissionRunner, RunFailedError
+
+    runner = MissionRunner(random_mission(seed))
+    try:
+        runner.run()
+        crashed = None
+    except RunFailedError as exc:
+        crashed = str(exc)
+    return {"seed": seed, "violations": dict(runner.monitor.counts), "crash": crashed,
+            "sim_s": runner.sim.t}  # fmt: skip
+
+
+def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True) -> dict[str, Any]:
+    """Run many fuzz missions; aggregate violations per invariant (ticks and missions)."""
+    ticks: Counter[str] = Counter()
+    missions: Counter[str] = Counter()
+    crashes: list[dict[str, Any]] = []
+    sim = 0.0
+    t0 = time.perf_counter()
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("fuzzing", total=len(seeds))
+        if jobs > 1:
+            with ProcessPoolExecutor(jobs) as pool:
+                results = list(_progress(pool.map(run_one, seeds, chunksize=4), bar, task))
+        else:
+            results = list(_progress(map(run_one, seeds), bar, task))
+    for r in results:
+        sim += r["sim_s"]
+        ticks.update(r["violations"])
+        missions.update(k for k, v in r["violations"].items() if v)
+        if r["crash"]:
+            crashes.append({"seed": r["seed"], "error": r["crash"]})
+    return {"missions": len(seeds), "simulated_s": sim, "wall_s": time.perf_counter() - t0,
+            "violation_ticks": {k: ticks.get(k, 0) for k in INVARIANTS},
+            "violating_missions": {k: missions.get(k, 0) for k in INVARIANTS},
+            "crashes": crashes,
+            "worst_seeds": sorted((r["seed"] for r in results if r["violations"]), key=int)[:20]}  # fmt: skip
+
+
+def _progress(it, bar, task):  # type: ignore[no-untyped-def]
+    for x in it:
+        bar.advance(task)
+        yield x
+
+
+def main(argv: list[str]) -> int:
+    """``agribot fuzz``: run N random missions and print violations by invariant."""
+    ap = argparse.ArgumentParser(prog="agribot fuzz", description=main.__doc__)
+    ap.add_argument("--n", type=int, default=1000, help="number of missions")
+    ap.add_argument("--start", type=int, default=0, help="first seed")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--json", help="write the figures to this JSON file")
+    args = ap.parse_args(argv)
+    res = fuzz(list(range(args.start, args.start + args.n)), args.jobs)
+    table = Table(title=f"fuzzed missions: {res['missions']} ({res['simulated_s'] / 60:.0f} simulated minutes)")
+    table.add_column("invariant")
+    table.add_column("missions violating", justify="right")
+    table.add_column("ticks violating", justify="right")
+    for k in INVARIANTS:
+        table.add_row(k, str(res["violating_missions"][k]), str(res["violation_ticks"][k]))
+    table.add_row("crash (exception in a tick)", str(len(res["crashes"])), "-")
+    Console().print(table)
+    if res["worst_seeds"]:
+        Console().print(f"seeds with violations (first 20): {res['worst_seeds']}")
+    if args.json:
+        write_json(Path(args.json), res)
+    bad = sum(res["violating_missions"].values()) + len(res["crashes"])
+    return 1 if bad else 0
