@@ -52,6 +52,8 @@ class Recorder:
         self._mode: Mode | None = None
         self._safety: tuple[str, ...] = ()
         self._colliding = False
+        self._gesture: dict[str, tuple[str, float]] = {}  # worker -> (true gesture, its onset [s])
+        self.command_latencies: list[float] = []  # [s] true gesture onset -> command obeyed
         self.nav_start: tuple[float, float] | None = None
         self.accepted_from_others = 0  # commands obeyed from someone other than the lock owner
         self._lock_owner = ""
@@ -77,6 +79,10 @@ class Recorder:
                 self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
                                     "gesture": d.gesture, "command": d.command, "why": d.reason})  # fmt: skip
                 performer = self._performer(tracker, d.track_id)
+                if d.accepted and performer in self._gesture:
+                    label, onset = self._gesture[performer]
+                    if label == d.gesture:
+                        self.command_latencies.append(round(t - onset, 6))
                 if d.accepted and d.command == "lock":
                     self._lock_owner = performer
                 elif d.accepted and performer != self._lock_owner:
@@ -96,6 +102,8 @@ class Recorder:
         gaps = []
         c, sn = math.cos(r.heading), math.sin(r.heading)
         for w in truth.workers:
+            if self._gesture.get(w.worker, ("",))[0] != w.gesture:
+                self._gesture[w.worker] = (w.gesture, t)
             hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
             s.workers[w.worker].append((float(hx), float(hy)))
             dx, dy = hx - r.x, hy - r.y
