@@ -272,7 +272,7 @@ def _choice(v: Any) -> Any:
 
 class Recognisers(Strict):
     gesture: RecogniserChoice = RecogniserChoice()
-    activity: RecogniserChoice = RecogniserChoice()
+    activity: RecogniserChoice = RecogniserChoice(family="neural")  # the shipped ST-GCN (seed 000)
 
     @field_validator("gesture", "activity", mode="before")
     @classmethod

@@ -20,14 +20,13 @@ workers:
     pose: [7.0, 3.5, 3.14159]
     script:
       - {at: 2, gesture: left_hand_wave}        # lock
-      - {gesture: left_hand_come}               # follow: the robot closes to 2 m
-      - {walk_to: [6.0, 3.5], speed: 0.4}       # ... and she steps towards it
-      - {turn: robot}
+      - {gesture: left_hand_come}               # follow: the robot closes in
+      - {stand: 3}
       - {at: 14, gesture: both_hands_wave}      # EMERGENCY STOP
       - {at: 22, gesture: left_hand_come}       # ignored: latched
       - {at: 30, gesture: left_hand_raise}      # ignored: latched
       - {stand: 30}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: oracle, activity: neural}
 expect:
   - {mode: follow, at: 10}
   - {mode: emergency_stop, at: 20}

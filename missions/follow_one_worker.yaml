@@ -31,7 +31,7 @@ workers:
       - {turn: robot}
       - {gesture: left_hand_raise}         # unlock
       - {stand: 10}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 6}
   - {mode: follow, at: 12}

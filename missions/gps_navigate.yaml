@@ -27,7 +27,7 @@ workers:
       - {turn: robot}
       - {at: 45, gesture: left_hand_raise}      # unlock, once the robot has arrived and turned
       - {stand: 30}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

@@ -46,7 +46,7 @@ workers:
       - {turn: robot}
       - {gesture: right_fist}                  # back to where navigation began
       - {stand: 30}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 5}
   - {mode: follow, at: 10}

@@ -29,7 +29,7 @@ workers:
       - {turn: 0}
       - {walk_to: [14, 6.4], speed: 0.6}
       - {stand: 20}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 6}
   - {mode: locked, at: 20}

@@ -96,10 +96,29 @@ def random_script(rng: np.random.Generator, subject: Subject, cycles: int) -> li
         dur = subject.transition_time * float(rng.uniform(0.8, 1.25))
         script.append({"transition": {"duration": min(max(dur, 0.35), 1.6)}})
         script.append({"load": {"for": float(rng.uniform(1.5, 5.0))}})
+        if rng.random() < 0.35:
+            script.extend(_facing_robot(rng, x))
     script.append(_harvest_step(rng, subject))
     if rng.random() < 0.5:
         script.append({"stand": float(rng.uniform(0.5, 2.0))})
     return script
+
+
+def _facing_robot(rng: np.random.Generator, x: float) -> list[dict]:
+    """Far-distance moments that face the robot without loading: walking back towards it,
+    standing or signalling a gesture (activity label walking/standing), then turning back."""
+    steps: list[dict] = [{"turn": "robot"}]
+    kind = rng.random()
+    if kind < 0.4:
+        steps.append({"walk_to": [x - float(rng.uniform(0.5, 1.5)), 0.0], "speed": float(rng.uniform(0.3, 0.9))})
+    elif kind < 0.7:
+        gestures = ("left_hand_wave", "left_hand_come", "left_fist", "right_hand_wave", "right_fist",
+                    "left_hand_raise", "both_hands_wave")  # fmt: skip
+        steps.append({"gesture": gestures[int(rng.integers(len(gestures)))], "for": float(rng.uniform(1.5, 3.0))})
+    else:
+        steps.append({"stand": float(rng.uniform(0.8, 2.5))})
+    steps.append({"turn": 0.0})
+    return steps
 
 
 def _harvest_step(rng: np.random.Generator, subject: Subject) -> dict:
@@ -127,6 +146,10 @@ def _script_duration(script: list[dict]) -> float:
             total += step["transition"]["duration"]
         elif "load" in step:
             total += step["load"]["for"]
+        elif "turn" in step:
+            total += 0.8
+        elif "gesture" in step:
+            total += step["for"]
     return total
 
 
