@@ -40,6 +40,7 @@ from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
 
 ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
 SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
+SAFETY_MEMORY = 10.0  # [s] the safety governor keeps people this long after they were last seen
 
 
 @dataclass(frozen=True)
@@ -207,6 +208,13 @@ class MissionRunner:
         following = mode is Mode.FOLLOW
         gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
                           followed=following and p.track_id == locked) for p in people]  # fmt: skip
+        # People seen a little while ago still count for safety where they were last tracked:
+        # a camera-only robot must not forget someone who stepped out of its view.
+        seen = {p.track_id for p in people}
+        for tr in self.tracker.confirmed():
+            if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
+                x, y = world_to_robot(tr.position, pose)
+                gaps.append(PersonGap(float(x), float(y)))
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP,

@@ -37,6 +37,7 @@ INVARIANTS: tuple[str, ...] = (
     "collision",
 )
 EPS = 1e-6
+MOVING = 0.05  # [m/s] below this outline speed the robot counts as standing still
 
 
 @dataclass
@@ -97,7 +98,8 @@ class InvariantMonitor:
             out.append("lost_target_moving")
         # A person walking into a standing robot is not the robot's doing: people count only
         # while the robot moves.
-        if true_clearance <= 0.0 or (true_min_gap <= 0.0 and (abs(v) > EPS or abs(w) > EPS)):
+        moving = abs(v) + 0.7 * abs(w) > MOVING  # outline speed [m/s], 0.7 m ~ corner radius
+        if true_clearance <= 0.0 or (true_min_gap <= 0.0 and moving):
             out.append("collision")
         self._prev_mode = mode
         self.counts.update(out)
