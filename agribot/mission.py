@@ -139,6 +139,7 @@ class Robot(Strict):
     max_yaw_rate: Pos_ = 1.2  # [rad/s]
     max_yaw_accel: Pos_ = 3.0  # [rad/s^2]
     camera: Camera = Camera()
+    proximity_range: NonNeg = 2.5  # [m] 360-degree safety ring (LiDAR/bumper) that sees legs; 0: none
     operator: list[OperatorEvent] = []
 
 

@@ -40,7 +40,7 @@ from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
 
 ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
 SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
-SAFETY_MEMORY = 10.0  # [s] the safety governor keeps people this long after they were last seen
+SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they were last seen
 
 
 @dataclass(frozen=True)
@@ -215,6 +215,9 @@ class MissionRunner:
             if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
                 x, y = world_to_robot(tr.position, pose)
                 gaps.append(PersonGap(float(x), float(y)))
+        for x, y in frame.proximity:  # the 360-degree safety ring: anyone beside or behind the robot
+            if all(math.hypot(x - g.x, y - g.y) > 0.5 for g in gaps):
+                gaps.append(PersonGap(x, y))
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP,

@@ -32,6 +32,7 @@ class SensorFrame:
     imu_heading: float  # [rad]
     gnss: tuple[float, float] | None  # local (x, y) fix [m], None between fixes
     camera_fresh: bool = True  # False while the camera stalls (no new frame this tick)
+    proximity: tuple[tuple[float, float], ...] = ()  # robot-frame (x, y) [m] of legs in the safety ring
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,22 @@ class Simulator:
             self._next_gnss += GNSS_PERIOD
             gnss = (s.x + nav.gnss_sigma * float(r.normal()), s.y + nav.gnss_sigma * float(r.normal()))
         return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
-                           fresh)  # fmt: skip
+                           fresh, self._proximity(s, r))  # fmt: skip
+
+    def _proximity(self, s: RobotState, r: np.random.Generator) -> tuple[tuple[float, float], ...]:
+        """The safety ring: every person whose legs are within ``proximity_range`` of the robot
+        centre, in the robot frame with 2 cm noise. It sees all around, unlike the camera."""
+        reach = self.mission.robot.proximity_range
+        if reach <= 0.0:
+            return ()
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        out = []
+        for w in self.truth.workers:
+            hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
+            dx, dy = hx - s.x, hy - s.y
+            if dx * dx + dy * dy <= reach * reach:
+                out.append((c * dx + sn * dy + 0.02 * float(r.normal()), -sn * dx + c * dy + 0.02 * float(r.normal())))
+        return tuple(out)
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Truth:
         """Apply the robot command for ``dt`` [s] and advance every worker."""
