@@ -10,6 +10,9 @@ world:
     - {from: [0, 2], to: [40, 2], width: 0.8, height: 1.4}
     - {from: [0, 5], to: [40, 5], width: 0.8, height: 1.4}
 robot:
+  # Pitched only 10 deg down so hands raised above the head stay in the image at 2-4 m
+  # (at the default 20 deg the top of the image is at ~1.8 m until 4 m away).
+  camera: {pitch_deg: 10}
   pose: [1.0, 3.5, 0.0]
 workers:
   - id: ana
@@ -31,7 +34,7 @@ workers:
       - {turn: robot}
       - {gesture: left_hand_raise}         # unlock
       - {stand: 10}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {locked: ana, at: 6}
   - {mode: follow, at: 12}

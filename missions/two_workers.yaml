@@ -7,6 +7,9 @@ duration: 60
 world:
   size: [30, 14]
 robot:
+  # Pitched only 10 deg down so hands raised above the head stay in the image at 2-4 m
+  # (at the default 20 deg the top of the image is at ~1.8 m until 4 m away).
+  camera: {pitch_deg: 10}
   pose: [2.0, 5.0, 0.0]
 workers:
   - id: ana
@@ -29,7 +32,7 @@ workers:
       - {turn: 0}
       - {walk_to: [14, 6.4], speed: 0.6}
       - {stand: 20}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {locked: ana, at: 6}
   - {mode: locked, at: 20}
