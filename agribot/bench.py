@@ -36,27 +36,43 @@ def _stage_rows(runner: Any) -> list[dict[str, Any]]:
     return rows
 
 
+def _with_recognisers(mission: Any, family: str) -> Any:
+    rec = mission.recognisers
+    update = {k: getattr(rec, k).model_copy(update={"family": family}) for k in ("gesture", "activity")}
+    return mission.model_copy(update={"recognisers": rec.model_copy(update=update)})
+
+
 def measure_mission(name: str = BENCH_MISSION, duration: float | None = None) -> tuple[list[dict], dict]:
-    """Run a shipped mission with per-stage timing; returns (stage rows, summary)."""
+    """Time a shipped mission with oracle and with neural recognisers.
+
+    Returns per-stage rows of the oracle run and a summary of both real-time factors
+    (wall clock, one process; the profiled run is separate so its timers cost nothing).
+    """
     from agribot.mission import load_mission
     from agribot.runtime import MissionRunner
 
     mission = load_mission(MISSIONS_DIR / f"{name}.yaml")
     if duration is not None:
         mission = mission.model_copy(update={"duration": duration})
-    runner = MissionRunner(mission, profile=True)
-    t0 = time.perf_counter()
-    runner.run()
-    wall = time.perf_counter() - t0
-    plain = MissionRunner(mission)
-    t0 = time.perf_counter()
-    plain.run()
-    wall_plain = time.perf_counter() - t0
-    summary = {"mission": name, "sim_seconds": mission.duration,
-               "real_time_factor": mission.duration / wall_plain,
-               "real_time_factor_profiled": mission.duration / wall,
-               "target_real_time_factor": 200.0}  # fmt: skip
-    return _stage_rows(runner), summary
+    summary: dict[str, Any] = {"mission": name, "sim_seconds": mission.duration}
+    rows: list[dict[str, Any]] = []
+    for family, target in (("oracle", 200.0), ("neural", 20.0)):
+        m = _with_recognisers(mission, family)
+        profiled = MissionRunner(m, profile=True)
+        profiled.run()
+        for r in _stage_rows(profiled):
+            if family == "oracle":
+                rows.append(r)
+            elif r["stage"] == "tick: recognisers":
+                rows.append({**r, "stage": "tick: recognisers (neural)"})
+            elif r["stage"].startswith("tick: whole"):
+                rows.append({**r, "stage": "tick: whole (neural recognisers)"})
+        plain = MissionRunner(m)
+        t0 = time.perf_counter()
+        plain.run()
+        summary[f"real_time_factor_{family}"] = m.duration / (time.perf_counter() - t0)
+        summary[f"target_real_time_factor_{family}"] = target
+    return rows, summary
 
 
 def bench_main(args: argparse.Namespace) -> int:
@@ -79,8 +95,10 @@ def bench_main(args: argparse.Namespace) -> int:
 
         table.add_row(r["stage"], f("p50_ms"), f("p99_ms"), f("target_ms"), f("seed_ms"))
     console.print(table)
-    console.print(f"real-time factor, {summary['mission']} with oracle recognisers: "
-                  f"{summary['real_time_factor']:.0f}x (target >= 200x)")  # fmt: skip
+    for family in ("oracle", "neural"):
+        console.print(f"real-time factor, {summary['mission']} with {family} recognisers: "
+                      f"{summary[f'real_time_factor_{family}']:.0f}x "
+                      f"(target >= {summary[f'target_real_time_factor_{family}']:.0f}x)")  # fmt: skip
     if args.json:
         write_json(Path(args.json), {"stages": rows, "summary": summary})
     return 0
