@@ -2,7 +2,8 @@
 
 The envelope (``mission.Safety``, README "Safety envelope"):
 - overall speed and turn-rate caps (the robot's limits) and ``near_speed`` (seed 002:
-  0.2 m/s) whenever a person is within ``near_radius`` of the robot's outline or a solid
+  0.2 m/s) whenever a person is within ``near_radius`` of the robot's outline (unless the robot
+  is driving away from them) or a solid
   obstacle within ``obstacle_margin``; for the locked worker the robot is following the cap
   is ``follow_near_speed`` (0.5 m/s, seed 000 Fig. 8's approach before loading);
 - gaps, measured from the robot's outline to a person's following point: nothing may close
@@ -53,6 +54,13 @@ def outline_distance(x: float, y: float, length: float, width: float) -> float:
     dx = max(abs(x) - length / 2.0, 0.0)
     dy = max(abs(y) - width / 2.0, 0.0)
     return math.hypot(dx, dy)
+
+
+def moving_away(v: float, x: float, length: float) -> bool:
+    """Whether driving at ``v`` [m/s] takes the robot away from a person at robot-frame ``x``
+    [m]: the person is clearly ahead or behind (not beside) and on the other side of the
+    motion. The near-people speed cap does not hold the robot back from leaving someone."""
+    return abs(x) > length / 2.0 and v * x < 0.0
 
 
 class SafetyGovernor:
@@ -106,7 +114,7 @@ class SafetyGovernor:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             limit = s.loading_gap if p.loading_approach else s.min_gap
             closing = v * p.x > 0.0  # moving towards the side the person is on
-            if gap < s.near_radius:
+            if gap < s.near_radius and not moving_away(v, p.x, self.robot.length):
                 cap = min(cap, s.follow_near_speed if p.followed else s.near_speed)
             if closing:
                 # Braking envelope: the speed from which the robot still stops (at
@@ -127,7 +135,13 @@ class SafetyGovernor:
             v = math.copysign(cap, v)
         moving = v != 0.0 or w != 0.0
         after = self._clearance_after(pose, v, w) if moving else math.inf
-        if after <= 0.02 and after < here:
-            why.append("obstacle ahead")
-            v, w = 0.0, 0.0
+        if after < here:  # approaching a solid box: keep the speed from which it can still brake
+            a, dt = r.max_accel, self.tick
+            v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * max(here - 0.05, 0.0))
+            if abs(v) > v_ok:
+                why.append(f"obstacle {here:.2f} m: braking")
+                v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
+            if after <= 0.02:
+                why.append("obstacle ahead")
+                v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))

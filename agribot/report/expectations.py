@@ -90,6 +90,10 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "identity_switches": rec.identity_switches,
         "locked_switches": rec.locked_switches,
         "followed_workers": sorted({w for w in rec.series.followed if w}),
+        "invariant_violations": _violations(ev),
+        "command_latency_s": {"mean": float(np.mean(rec.command_latencies)) if rec.command_latencies else None,
+                              "max": float(np.max(rec.command_latencies)) if rec.command_latencies else None,
+                              "n": len(rec.command_latencies)},
         "min_gap_m": float(np.min(s.min_gap)) if len(s.min_gap) else math.inf,
         "min_clearance_m": float(np.min(s.clearance)) if len(s.clearance) else math.inf,
         "max_speed_mps": float(np.max(np.abs(s.v))) if len(s.v) else 0.0,
@@ -100,6 +104,18 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "wall_time_s": rec.wall_time,
         "real_time_factor": (m.duration / rec.wall_time) if rec.wall_time > 0 else None,
     }
+
+
+def _violations(events: list[dict[str, Any]]) -> dict[str, int]:
+    """Ticks on which each safety invariant was broken."""
+    from agribot.control.monitor import INVARIANTS
+
+    counts = dict.fromkeys(INVARIANTS, 0)
+    for e in events:
+        if e["type"] == "violation":
+            for name in e["invariants"]:
+                counts[name] += 1
+    return counts
 
 
 def check(rec: Recorder, exp: Any) -> Check:

@@ -32,6 +32,8 @@ class SensorFrame:
     odometry_v: float  # measured forward speed [m/s]
     imu_heading: float  # [rad]
     gnss: tuple[float, float] | None  # local (x, y) fix [m], None between fixes
+    camera_fresh: bool = True  # False while the camera stalls (no new frame this tick)
+    proximity: tuple[tuple[float, float], ...] = ()  # robot-frame (x, y) [m] of legs in the safety ring
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,8 @@ class Simulator:
             for w, s in zip(mission.workers, s_workers, strict=True)
         ]
         self.t = 0.0
+        self._stall_until = -1.0
+        self.rng_ring = np.random.default_rng([mission.seed, 0x41A6])  # own stream: others stay as they were
         self.truth = self._truth()
 
     def _robot_xy(self) -> tuple[float, float]:
@@ -80,14 +84,36 @@ class Simulator:
     def sense(self) -> SensorFrame:
         """Sensor readings at the current time."""
         s = self.robot.state
-        people = [w.joints for w in self.truth.workers]
-        detections = self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders)
-        nav = self.mission.navigation
+        per = self.mission.perception
         r = self.rng_sensor
+        if per.stall_rate > 0.0 and self.t >= self._stall_until and float(r.random()) < per.stall_rate:
+            self._stall_until = self.t + per.stall_duration
+        fresh = self.t >= self._stall_until
+        people = [w.joints for w in self.truth.workers]
+        detections = (
+            self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders) if fresh else []
+        )
+        nav = self.mission.navigation
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
         gnss = self.gnss.fix(self.t, s.x, s.y)
-        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss)
+        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
+                           fresh, self._proximity(s, self.rng_ring))  # fmt: skip
+
+    def _proximity(self, s: RobotState, r: np.random.Generator) -> tuple[tuple[float, float], ...]:
+        """The safety ring: every person whose legs are within ``proximity_range`` of the robot
+        centre, in the robot frame with 2 cm noise. It sees all around, unlike the camera."""
+        reach = self.mission.robot.proximity_range
+        if reach <= 0.0:
+            return ()
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        out = []
+        for w in self.truth.workers:
+            hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
+            dx, dy = hx - s.x, hy - s.y
+            if dx * dx + dy * dy <= reach * reach:
+                out.append((c * dx + sn * dy + 0.02 * float(r.normal()), -sn * dx + c * dy + 0.02 * float(r.normal())))
+        return tuple(out)
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> Truth:
         """Apply the robot command for ``dt`` [s] and advance every worker."""
