@@ -241,7 +241,8 @@ class MissionRunner:
         self.recorder.nav_start = self.reader.nav_start
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         broken = self.monitor.check(t, mode, self.reader.decisions, safe, gaps, locked_before, lost,
-                                    self.recorder.series.clearance[-1], self.recorder.series.min_gap[-1])
+                                    self.recorder.series.clearance[-1], self.recorder.series.min_gap[-1],
+                                    self.recorder.nearest_person_x)
         if broken:
             self.recorder.violation(t, broken)
         dt = self.dt

@@ -15,7 +15,8 @@ counts them. Invariants (issue: safety and reliability):
 - ``unauthorised_mode_change``: a command from anyone but the locked worker never changes
   the mode (locking while nobody is locked is the one exception);
 - ``lost_target_moving``: following a lost target, the robot is stopped within one tick;
-- ``collision``: the robot's outline never touches a solid box, nor a person while moving (truth).
+- ``collision``: the robot's outline never touches a solid box, nor a person it drives or turns
+  into (truth).
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ class InvariantMonitor:
         target_lost: bool,
         true_clearance: float = math.inf,
         true_min_gap: float = math.inf,
+        true_nearest_x: float = 0.0,
     ) -> list[str]:
         """Violations at time ``t`` [s] for the command just issued."""
         s, r = self.safety, self.robot
@@ -98,10 +100,10 @@ class InvariantMonitor:
                 break
         if mode is Mode.FOLLOW and target_lost and (abs(v) > EPS or abs(w) > EPS):
             out.append("lost_target_moving")
-        # A person walking into a standing robot is not the robot's doing: people count only
-        # while the robot moves.
-        moving = abs(v) + 0.7 * abs(w) > MOVING  # outline speed [m/s], 0.7 m ~ corner radius
-        if true_clearance <= 0.0 or (true_min_gap <= 0.0 and moving):
+        # A person walking into the robot is not the robot's doing: contact counts only while the
+        # robot drives towards that person or sweeps round by turning.
+        pushing = (v * true_nearest_x > 0.0 and abs(v) > MOVING) or 0.7 * abs(w) > MOVING  # 0.7 m: corner radius
+        if true_clearance <= 0.0 or (true_min_gap <= 0.0 and pushing):
             out.append("collision")
         self._prev_mode = mode
         self.counts.update(out)

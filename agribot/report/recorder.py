@@ -56,6 +56,7 @@ class Recorder:
         self._mode: Mode | None = None
         self._safety: tuple[str, ...] = ()
         self._colliding = False
+        self.nearest_person_x = math.inf  # robot-frame X [m] of the nearest person at the last tick
         self._gesture: dict[str, tuple[str, float]] = {}  # worker -> (true gesture, its onset [s])
         self.command_latencies: list[float] = []  # [s] true gesture onset -> command obeyed
         self.nav_start: tuple[float, float] | None = None
@@ -121,7 +122,7 @@ class Recorder:
             followed = m.workers[lp].id if lp >= 0 else ""
         s.followed.append(followed)
 
-        gaps = []
+        gaps, xs = [], []
         c, sn = math.cos(r.heading), math.sin(r.heading)
         for w in truth.workers:
             if self._gesture.get(w.worker, ("",))[0] != w.gesture:
@@ -131,6 +132,9 @@ class Recorder:
             dx, dy = hx - r.x, hy - r.y
             gaps.append(outline_distance(c * dx + sn * dy, -sn * dx + c * dy,
                                          m.robot.length, m.robot.width))  # fmt: skip
+            xs.append(c * dx + sn * dy)
+        # Robot-frame forward offset [m] of the nearest person (truth), for the safety monitor.
+        self.nearest_person_x = xs[int(np.argmin(gaps))] if gaps else math.inf
         clearance = self.sim.robot_clearance()
         colliding = clearance <= 0.0 or (bool(gaps) and min(gaps) <= 0.0)
         if colliding and not self._colliding:
