@@ -102,7 +102,8 @@ class InvariantMonitor:
             out.append("lost_target_moving")
         # A person walking into the robot is not the robot's doing: contact counts only while the
         # robot drives towards that person or sweeps round by turning.
-        pushing = (v * true_nearest_x > 0.0 and abs(v) > MOVING) or 0.7 * abs(w) > MOVING  # 0.7 m: corner radius
+        ahead = abs(true_nearest_x) > r.length / 2.0  # ahead of the front or behind the back, not beside
+        pushing = (ahead and v * true_nearest_x > 0.0 and abs(v) > MOVING) or 0.7 * abs(w) > MOVING
         if true_clearance <= 0.0 or (true_min_gap <= 0.0 and pushing):
             out.append("collision")
         self._prev_mode = mode
