@@ -9,7 +9,6 @@ constructors and nothing mutates it. README.md documents every field.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -554,7 +553,3 @@ def load_mission(path: str | Path) -> Mission:
         raise MissionError(f"{path}: cannot read mission file: {exc.strerror}") from None
     return parse_mission(text, str(path))
 
-
-def heading_deg_to_rad(deg: float) -> float:
-    """Mission headings for ``turn`` are in degrees (east = 0, counter-clockwise)."""
-    return math.radians(deg)

@@ -235,14 +235,19 @@ class LowerLimbFuser:
         """Yaw [rad] of the right -> left vector in the x-y plane."""
         return math.atan2(left[1] - right[1], left[0] - right[0])
 
-    def _shoulder_yaw(self, skeleton: np.ndarray | None) -> float | None:
+    def _seen_shoulders(self, skeleton: np.ndarray | None) -> np.ndarray | None:
+        """Both shoulders (2, 4) when both are seen well enough (omega >= 0.5), else None."""
         if skeleton is None:
             return None
         sh = np.asarray(skeleton, dtype=float)[[5, 6]]
         w = fusion_weight(sh[:, 3], self.config.gain, self.config.threshold)
         if not (np.isfinite(sh[:, :2]).all() and (w >= 0.5).all()):
             return None
-        return self._line_yaw(sh[0, :2], sh[1, :2])
+        return sh
+
+    def _shoulder_yaw(self, skeleton: np.ndarray | None) -> float | None:
+        sh = self._seen_shoulders(skeleton)
+        return None if sh is None else self._line_yaw(sh[0, :2], sh[1, :2])
 
     def _turn_to_shoulders(self, pred: np.ndarray, shoulder_yaw: float | None) -> np.ndarray:
         """Rotate P_pre about its pelvis so its hip line has the seen shoulders' yaw (less the
@@ -269,13 +274,8 @@ class LowerLimbFuser:
 
     def _shoulders(self, skeleton: np.ndarray | None) -> np.ndarray | None:
         """Robot-frame (x, y) mid-point of both shoulders when both are seen (ω >= 0.5)."""
-        if skeleton is None:
-            return None
-        sh = np.asarray(skeleton, dtype=float)[[5, 6]]
-        w = fusion_weight(sh[:, 3], self.config.gain, self.config.threshold)
-        if not (np.isfinite(sh[:, :2]).all() and (w >= 0.5).all()):
-            return None
-        return sh[:, :2].mean(axis=0)
+        sh = self._seen_shoulders(skeleton)
+        return None if sh is None else sh[:, :2].mean(axis=0)
 
     def _learn_torso(self, shoulders: np.ndarray | None, joints: np.ndarray, pose: PoseEstimate) -> None:
         if shoulders is None:

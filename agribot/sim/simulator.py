@@ -125,6 +125,3 @@ class Simulator:
     def robot_clearance(self) -> float:
         """Smallest distance [m] from the robot's outline to any solid box (negative: collision)."""
         return self.solid.clearance(self.robot.footprint())
-
-    def worker_by_person(self, person: int) -> WorkerActor:
-        return self.workers[person]
