@@ -1,0 +1,1 @@
+"""Pose estimation on real images: backends behind one Protocol, selected by name."""
