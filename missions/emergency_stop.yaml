@@ -26,7 +26,7 @@ workers:
       - {at: 22, gesture: left_hand_come}       # ignored: latched
       - {at: 30, gesture: left_hand_raise}      # ignored: latched
       - {stand: 30}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {mode: follow, at: 10}
   - {mode: emergency_stop, at: 20}

@@ -34,7 +34,7 @@ workers:
       - {turn: robot}
       - {gesture: left_hand_raise}         # unlock
       - {stand: 10}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {locked: ana, at: 6}
   - {mode: follow, at: 12}

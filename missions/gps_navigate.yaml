@@ -27,6 +27,10 @@ workers:
       - {turn: robot}
       - {at: 45, gesture: left_hand_raise}      # unlock, once the robot has arrived and turned
       - {stand: 30}
+# Gestures stay on the oracle here: ana's right arm (navigate wave, 23 deg off the camera
+# axis) is outside the default image; a wide lens shows it, but then the robot sees her
+# walk beside its path, slows, arrives later and has not turned to her by the time she
+# unlocks behind it. Neural needs the tree to turn to face the locked worker on arrival.
 recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 5}

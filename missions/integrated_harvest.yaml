@@ -15,9 +15,11 @@ world:
     drop_off: {lat: 39.3621315, lon: 22.9420232}   # (2.0, 3.5) m, in the headland
 robot:
   pose: [6.0, 3.5, 0.0]
-  # Pitched further down than the default 20 deg so both hips stay in the image at the
-  # loading distance (seed 000 §III-B: the whole body must fit in view while near).
-  camera: {pitch_deg: 26}
+  # Pitched 26 deg down so both hips stay in the image at the loading distance (seed 000
+  # §III-B), through a wide-angle lens (fx = fy = 420 px: 75 x 60 deg, a D455-class RGB-D
+  # camera) so a hand waved above the head is still in the image at the 3 m lock distance
+  # (the default 69 x 42 deg lens cannot show both; the neural gesture recogniser needs it).
+  camera: {pitch_deg: 26, fx: 420, fy: 420}
 workers:
   - id: ana
     height: 1.62
@@ -46,7 +48,7 @@ workers:
       - {turn: robot}
       - {gesture: right_fist}                  # back to where navigation began
       - {stand: 30}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {locked: ana, at: 5}
   - {mode: follow, at: 10}

@@ -38,6 +38,9 @@ workers:
       - {walk_to: [27.0, 10.0], speed: 1.0}        # moves on, deeper into the alley
       - {turn: 180}
       - {stand: 60}
+# Gestures stay on the oracle here: halted in the alley mouth the robot faces north and
+# ana stands ~36 deg to its side with her right arm outside the image when she waves it
+# (resume); the neural recogniser cannot see it until the tree turns to face her.
 recognisers: {gesture: oracle, activity: oracle}
 expect:
   - {locked: ana, at: 5}

@@ -13,6 +13,10 @@ world:
   sites:
     gate: {lat: 39.3621901, lon: 22.9423481}   # (30.0, 10.0) m
 robot:
+  # A wide-angle lens (fx = fy = 420 px: 75 x 60 deg, a D455-class RGB-D camera): with the
+  # default 69 x 42 deg lens pitched 20 deg down, ana's waving hand leaves the top of the
+  # image at 3.7 m and the neural recogniser reads the wave as a raised hand.
+  camera: {fx: 420, fy: 420}
   pose: [3.0, 10.0, 0.0]
 navigation: {site: gate}
 workers:
@@ -30,7 +34,7 @@ workers:
     script:
       - {at: 12, walk_to: [15.0, 15.5], speed: 1.0}   # crosses the robot's path
       - {stand: 60}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

@@ -17,6 +17,10 @@ world:
   sites:
     pen: {lat: 39.3621901, lon: 22.9422321}  # (20.0, 10.0) m, inside the pen
 robot:
+  # A wide-angle lens (fx = fy = 420 px: 75 x 60 deg, a D455-class RGB-D camera): with the
+  # default 69 x 42 deg lens pitched 20 deg down, ana's waving hand leaves the top of the
+  # image at 3.7 m and the neural recogniser reads the wave as a raised hand.
+  camera: {fx: 420, fy: 420}
   pose: [5.0, 10.0, 0.0]
 navigation: {site: pen}
 workers:
@@ -30,7 +34,7 @@ workers:
       - {at: 20, gesture: left_hand_come}    # follow her instead
       - {walk_to: [8.5, 16.0], speed: 0.6}
       - {stand: 15}
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: locked, at: 10}

@@ -85,11 +85,21 @@ def test_wrong_window_shape_raises_a_clear_error() -> None:
         window_features(np.zeros((10, 17, 4)))
 
 
-def test_missing_arm_joint_makes_the_window_unreadable() -> None:
+def test_missing_elbow_makes_the_window_unreadable() -> None:
     w = _window("left_hand_wave", math.pi)
     assert arms_readable(w)[0]
-    w[:, :, 9, 3] = 0.1  # left wrist at low confidence throughout (occluded)
+    w[:, :, 7, 3] = 0.1  # left elbow at low confidence throughout (occluded)
     assert not arms_readable(w)[0]
+
+
+def test_a_wrist_out_of_the_image_is_readable_and_flagged() -> None:
+    w = _window("left_fist", math.pi)
+    w[:, :, 10, :3] = np.nan  # right wrist below the image
+    w[:, :, 10, 3] = 0.0
+    assert arms_readable(w)[0]
+    f = window_features(w)[0]
+    assert np.isfinite(f).all()
+    assert (f[:, _col("seen_right_wrist")] == 0.0).all() and (f[:, _col("seen_left_wrist")] == 1.0).all()
 
 
 def test_fill_gaps_interpolates_linearly_between_seen_samples() -> None:

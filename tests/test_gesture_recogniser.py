@@ -13,8 +13,8 @@ from agribot.mission import Camera, Perception, RecogniserChoice
 from agribot.recognisers.base import RecogniserContext, build_recogniser
 from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
 from agribot.skeleton import Joint
-from models.gesture.features import SkeletonShapeError
-from models.gesture.lstm import GestureLSTM, GestureModel, GestureWeightsError, load_model, save_model
+from models.gesture.features import NUM_FEATURES, SkeletonShapeError
+from models.gesture.lstm import BACKENDS, GestureLSTM, GestureModel, GestureWeightsError, load_model, save_model
 from models.gesture.synth import make_clip, sample_subject
 
 torch.set_num_threads(1)
@@ -84,8 +84,18 @@ def test_low_confidence_arm_joints_count_as_missing(recogniser: NeuralGestureRec
     clip = make_clip("right_fist", np.random.default_rng(6), sample_subject(np.random.default_rng(6)),
                      perception=Perception(), camera=CLEAR_VIEW)
     frames = clip.frames.copy()
-    frames[:, Joint.RIGHT_WRIST, 3] = 0.2  # an estimator's guess behind an occluder
+    frames[:, Joint.RIGHT_ELBOW, 3] = 0.2  # an estimator's guess behind an occluder
     assert all(e is None for e in _stream(recogniser, frames, clip.times))
+
+
+def test_a_wrist_outside_the_image_still_gives_estimates(recogniser: NeuralGestureRecogniser) -> None:
+    clip = make_clip("left_fist", np.random.default_rng(6), sample_subject(np.random.default_rng(6)),
+                     perception=Perception(), camera=CLEAR_VIEW)
+    frames = clip.frames.copy()
+    frames[:, Joint.RIGHT_WRIST, :3] = np.nan  # the hanging hand below the frame, close by
+    frames[:, Joint.RIGHT_WRIST, 3] = 0.0
+    ests = _stream(recogniser, frames, clip.times)
+    assert all(e is None for e in ests[:8]) and all(e is not None for e in ests[9 + recogniser.agree:])
 
 
 @pytest.mark.parametrize("shape", [(17, 3), (20, 4), (17,), (1, 17, 4)])
@@ -123,8 +133,8 @@ def test_corrupt_weights_file_names_the_file(tmp_path: Path) -> None:
 
 
 def _model(classes: tuple[str, ...], n_out: int | None = None) -> GestureModel:
-    net = GestureLSTM(52, n_out or len(classes))
-    return GestureModel(net, classes, "full", np.zeros(52), np.ones(52), {})
+    net = GestureLSTM(NUM_FEATURES, n_out or len(classes))
+    return GestureModel(net, classes, "full", np.zeros(NUM_FEATURES), np.ones(NUM_FEATURES), {})
 
 
 def test_weights_with_unregistered_classes_are_rejected(tmp_path: Path) -> None:
@@ -148,10 +158,41 @@ def test_expected_class_list_is_enforced(tmp_path: Path) -> None:
         load_model(path, expected_classes=("standing", "walking", "left_fist"))
 
 
-def test_streaming_classifier_matches_the_batch_model(recogniser: NeuralGestureRecogniser) -> None:
-    feats = np.random.default_rng(0).normal(size=(1, 10, 52))
-    np.testing.assert_allclose(recogniser.model.streaming()(feats),
-                               recogniser.model.probabilities(feats)[0], atol=1e-5)  # fmt: skip
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_every_backend_matches_the_torch_model(recogniser: NeuralGestureRecogniser, backend: str) -> None:
+    if backend == "onnxruntime":
+        pytest.importorskip("onnxruntime")
+    feats = np.random.default_rng(0).normal(size=(3, 10, NUM_FEATURES))
+    clf = recogniser.model.streaming(backend)
+    assert clf.backend == backend
+    want = recogniser.model.probabilities(feats)
+    np.testing.assert_allclose(clf(feats[:1]), want[0], atol=1e-5)
+    np.testing.assert_allclose(clf.many(feats), want, atol=1e-5)
+
+
+def test_onnxruntime_is_the_run_time_path_when_installed(recogniser: NeuralGestureRecogniser) -> None:
+    pytest.importorskip("onnxruntime")
+    assert recogniser.backend == "onnxruntime"
+
+
+def test_unknown_backend_is_rejected(recogniser: NeuralGestureRecogniser) -> None:
+    with pytest.raises(ValueError, match="unknown gesture backend"):
+        recogniser.model.streaming("tpu")
+
+
+def test_update_many_equals_one_update_per_person() -> None:
+    clips = [make_clip(g, np.random.default_rng(20 + k), sample_subject(np.random.default_rng(k)),
+                       perception=Perception(), camera=CLEAR_VIEW)
+             for k, g in enumerate(("left_hand_wave", "standing", "right_fist"))]  # fmt: skip
+    n = min(len(c.times) for c in clips)
+    one, many = NeuralGestureRecogniser(), NeuralGestureRecogniser()
+    for i in range(n):
+        single = [one.update(k, float(c.times[i]), c.frames[i]) for k, c in enumerate(clips)]
+        batch = many.update_many([(k, float(c.times[i]), c.frames[i]) for k, c in enumerate(clips)])
+        for a, b in zip(single, batch, strict=True):
+            assert (a is None) == (b is None)
+            if a is not None and b is not None:
+                assert a.label == b.label and abs(a.confidence - b.confidence) < 1e-5
 
 
 def test_window_on_the_tick_grid_equals_the_resampled_window(recogniser: NeuralGestureRecogniser) -> None:
@@ -170,3 +211,31 @@ def test_window_on_the_tick_grid_equals_the_resampled_window(recogniser: NeuralG
     seen = fast[..., 3] >= 0.5  # a joint missing in a frame: resampling borrows a neighbour
     np.testing.assert_allclose(fast[seen], slow[seen])
     assert fast.shape == slow.shape == (10, 17, 4)
+
+
+def test_a_label_changes_only_after_agreeing_windows(recogniser: NeuralGestureRecogniser) -> None:
+    """Hysteresis: a look-alike shorter than ``agree`` windows never reaches the gate."""
+    rec = NeuralGestureRecogniser(agree=4)
+    feats_seen = []
+    scripted = iter([0, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1])  # class index per window
+
+    def fake_many(feats: np.ndarray) -> np.ndarray:
+        feats_seen.append(len(feats))
+        out = np.full((len(feats), len(rec.classes)), 0.01)
+        out[:, next(scripted)] = 0.9
+        return out
+
+    rec._classify.many = fake_many  # type: ignore[method-assign]
+    clip = make_clip("standing", np.random.default_rng(7), sample_subject(np.random.default_rng(7)),
+                     perception=Perception(), camera=CLEAR_VIEW)
+    frames = np.concatenate([clip.frames] * 3)[:23]
+    labels = [None if e is None else e.label for e in
+              (rec.update(1, 0.1 * i, f) for i, f in enumerate(frames))]  # fmt: skip
+    c0, c1 = rec.classes[0], rec.classes[1]
+    assert labels[9:] == [None, None, None, c0, c0, c0, c0, c0, c0, c0, c0, c0, c1, c1]
+
+
+def test_agribot_onnx_0_switches_to_torch(recogniser: NeuralGestureRecogniser,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    monkeypatch.setenv("AGRIBOT_ONNX", "0")
+    assert recogniser.model.streaming().backend == "torchscript"

@@ -6,6 +6,7 @@ import numpy as np
 
 from agribot.mission import Camera
 from agribot.skeleton import Joint
+from models.gesture.features import NUM_FEATURES
 from models.gesture.synth import build_windows, clip_windows, make_clip, sample_subject
 
 
@@ -35,7 +36,7 @@ def test_left_hand_wave_moves_the_persons_left_wrist_not_the_right() -> None:
     assert checked >= 3
 
 
-def test_people_stand_1_5_to_10_m_away_in_many_directions() -> None:
+def test_people_stand_1_2_to_10_m_away_in_many_directions() -> None:
     subj = sample_subject(np.random.default_rng(3))
     dist, facing = [], []
     for k in range(40):
@@ -45,13 +46,17 @@ def test_people_stand_1_5_to_10_m_away_in_many_directions() -> None:
         lat = np.nanmean(clip.frames[:, 5, :2] - clip.frames[:, 6, :2], axis=0)
         # facing the robot: the person's left shoulder is on the robot's right (-y side)
         facing.append(float(np.degrees(np.arctan2(lat[0], -lat[1]))))
-    assert min(dist) > 1.4 and max(dist) < 10.5 and max(dist) - min(dist) > 5
+    assert min(dist) > 1.1 and max(dist) < 10.5 and max(dist) - min(dist) > 5
+    assert np.mean(np.array(dist) < 4.5) > 0.4  # half the clips near the robot
     assert max(facing) > 35 and min(facing) < -35
 
 
 def test_onset_windows_are_left_out_and_idle_parts_are_standing() -> None:
     subj = sample_subject(np.random.default_rng(4))
-    clip = make_clip("right_fist", np.random.default_rng(9), subj)
+    for seed in range(20):  # a clip that starts with at least a second of idle
+        clip = make_clip("right_fist", np.random.default_rng(seed), subj)
+        if clip.envelope[:10].max() < 0.5:
+            break
     _, labels = clip_windows(clip, stride=1)
     assert labels[0] == "standing"  # the clip starts idle
     assert "right_fist" in labels and None in labels
@@ -60,5 +65,19 @@ def test_onset_windows_are_left_out_and_idle_parts_are_standing() -> None:
 def test_window_sets_are_balanced_across_classes() -> None:
     ws = build_windows(("left_fist", "standing", "walking"), 6, seed=0, n_subjects=4)
     counts = np.bincount(ws.labels, minlength=3)
-    assert counts[0] == counts[2] <= counts[1] <= 3 * counts[0]
-    assert ws.features.shape[1:] == (10, 52) and np.isfinite(ws.features).all()
+    # command classes equal; the idle classes keep IDLE_BALANCE times as many (when there are)
+    assert counts[0] <= counts[2] <= 2 * counts[0] and counts[0] <= counts[1] <= 6 * counts[0]
+    assert ws.features.shape[1:] == (10, NUM_FEATURES) and np.isfinite(ws.features).all()
+
+
+def test_the_tail_of_a_released_gesture_is_standing() -> None:
+    subj = sample_subject(np.random.default_rng(4))
+    clip = make_clip("left_hand_come", np.random.default_rng(3), subj)
+    _, labels = clip_windows(clip, stride=1)
+    inside = clip.envelope > 0.5
+    last_in = int(np.flatnonzero(inside)[-1])
+    for s, lab in enumerate(labels):
+        window = inside[s:s + 10]
+        if window.any() and not window[-3:].any() and window.mean() < 0.5:
+            assert lab == "standing", (s, lab)
+    assert any(s <= last_in < s + 5 and lab == "standing" for s, lab in enumerate(labels))

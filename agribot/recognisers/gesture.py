@@ -6,9 +6,14 @@ turned into the seed-002 angle features (:mod:`models.gesture.features`) and cla
 the shipped LSTM (``models/weights/gesture.pt``, or ``RecogniserChoice.weights``).
 
 Output labels are gesture-vocabulary names (``"left_hand_wave"``, ``"standing"``, ...).
-``None`` means no opinion: less than a full window of history yet, or a window in which any
-shoulder, elbow or wrist is missing too often to read a gesture (then no gesture can ever
-become a command).
+``None`` means no opinion: less than a full window of history yet, no agreement of
+``agree`` consecutive windows yet, or a window in which a shoulder or elbow is missing too
+often to read a gesture (then no gesture can ever become a command). Wrists may be missing
+(a hand outside the image); the features flag them per sample.
+
+Inference: :class:`models.gesture.lstm.StreamingClassifier` (onnxruntime, else
+TorchScript); :meth:`NeuralGestureRecogniser.update_many` batches the windows of every
+person due at a tick into one feature pass and one network call.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +45,7 @@ from models.gesture.lstm import GestureModel, load_model
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
 HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
 SMOOTHING = 1  # windows averaged per estimate (measured by `agribot eval gesture`)
+AGREE = 4  # consecutive windows that must agree before the label changes (hysteresis)
 _EPS = 1e-6
 
 
@@ -49,6 +56,8 @@ class _Track:
     last_eval: float = -math.inf
     last: Estimate | None = None
     probs: deque[np.ndarray] = field(default_factory=lambda: deque(maxlen=8))
+    tops: deque[int] = field(default_factory=lambda: deque(maxlen=8))  # recent arg-max classes
+    stable: int | None = None  # the label reported (index), changed only by ``agree`` windows
 
 
 class NeuralGestureRecogniser:
@@ -59,16 +68,28 @@ class NeuralGestureRecogniser:
     it is missing, corrupt, or has classes that are not registered gestures.
     ``smoothing``: the estimate is the mean class probability of the last ``smoothing``
     consecutive windows (1: no smoothing); a window without an opinion restarts the mean.
+    ``agree``: hysteresis: the reported label changes only once the last ``agree``
+    consecutive windows' most probable class is the new one (a brief look-alike movement,
+    such as reaching for a crate, does not become a gesture); until then the previous
+    label is reported with its current probability, and nothing before the first agreement.
+    Measured by ``agribot eval gesture`` (false commands per 10 min against detection).
+    ``backend``: the inference engine (:data:`models.gesture.lstm.BACKENDS`; default
+    onnxruntime when installed, else TorchScript).
     """
 
-    def __init__(self, weights: str | os.PathLike[str] | None = None, smoothing: int = SMOOTHING) -> None:
+    def __init__(self, weights: str | os.PathLike[str] | None = None, smoothing: int = SMOOTHING,
+                 backend: str | None = None, agree: int = AGREE) -> None:  # fmt: skip
         if smoothing < 1:
             raise ValueError(f"smoothing must be >= 1 window, got {smoothing}")
+        if not 1 <= agree <= 8:
+            raise ValueError(f"agree must be 1-8 windows, got {agree}")
         self.smoothing = smoothing
+        self.agree = agree
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         self.model: GestureModel = load_model(self.weights, known_classes=set(GESTURES))
         self.classes = self.model.classes
-        self._classify = self.model.streaming()
+        self._classify = self.model.streaming(backend)
+        self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
 
     def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate | None:
@@ -78,6 +99,58 @@ class NeuralGestureRecogniser:
         :class:`SkeletonShapeError` (a ``ValueError``) for any other shape or a non-finite
         ``t``. A time earlier than the track's last frame restarts the track's history.
         """
+        return self.update_many([(track_id, t, skeleton)])[0]
+
+    def update_many(self, items: Sequence[tuple[int, float, np.ndarray]]) -> list[Estimate | None]:
+        """:meth:`update` for several people's frames of one tick, with one feature pass and
+        one network call for all windows due (cheaper per person than separate calls)."""
+        due: list[tuple[int, _Track, float, np.ndarray]] = []
+        out: list[Estimate | None] = []
+        for i, (track_id, t, skeleton) in enumerate(items):
+            track = self._push(track_id, t, skeleton)
+            out.append(track.last)
+            if t - track.last_eval < 1.0 / RATE_HZ - _EPS:
+                continue  # between 10 Hz evaluations: keep the last estimate
+            track.last_eval = t
+            if t - track.times[0] < WINDOW_S - 1.0 / RATE_HZ - 0.05:
+                self._reset(track)
+                track.last = out[i] = None  # not a full window of history yet
+                continue
+            due.append((i, track, t, self._window(track, t)))
+        if not due:
+            return out
+        windows = np.stack([w for *_, w in due])
+        readable = arms_readable(windows)
+        if readable.any():
+            probs = self._classify.many(window_features(windows[readable]))
+        k = 0
+        for (i, track, t, _), ok in zip(due, readable, strict=True):
+            if not ok:
+                self._reset(track)
+                track.last = out[i] = None
+                continue
+            track.probs.append(probs[k])
+            k += 1
+            recent = list(track.probs)[-self.smoothing:]
+            p = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
+            track.tops.append(int(np.argmax(p)))
+            last = list(track.tops)[-self.agree:]
+            if len(last) == self.agree and len(set(last)) == 1:
+                track.stable = last[0]
+            if track.stable is None:
+                track.last = out[i] = None  # no agreement yet
+                continue
+            c = track.stable
+            track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t))
+        return out
+
+    @staticmethod
+    def _reset(track: _Track) -> None:
+        track.probs.clear()
+        track.tops.clear()
+        track.stable = None
+
+    def _push(self, track_id: int, t: float, skeleton: np.ndarray) -> _Track:
         frame = np.asarray(skeleton, dtype=np.float64)
         if frame.shape != (NUM_JOINTS, 4):
             raise SkeletonShapeError(
@@ -94,25 +167,7 @@ class NeuralGestureRecogniser:
         while track.times and track.times[0] < t - HISTORY_S:
             track.times.popleft()
             track.frames.popleft()
-        if t - track.last_eval < 1.0 / RATE_HZ - _EPS:
-            return track.last
-        track.last_eval = t
-        track.last = self._estimate(track, t)
-        return track.last
-
-    def _estimate(self, track: _Track, t: float) -> Estimate | None:
-        if t - track.times[0] < WINDOW_S - 1.0 / RATE_HZ - 0.05:
-            track.probs.clear()
-            return None  # not a full window of history yet
-        window = self._window(track, t)[None]
-        if not bool(arms_readable(window)[0]):
-            track.probs.clear()
-            return None
-        track.probs.append(self._classify(window_features(window)))
-        recent = list(track.probs)[-self.smoothing:]
-        probs = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
-        k = int(np.argmax(probs))
-        return Estimate(self.classes[k], float(probs[k]), float(t))
+        return track
 
     @staticmethod
     def _window(track: _Track, t: float) -> np.ndarray:

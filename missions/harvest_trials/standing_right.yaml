@@ -12,7 +12,11 @@ world:
     - {from: [2, 5], to: [50, 5], width: 0.8, height: 1.4}
 robot:
   pose: [3.0, 3.5, 0.0]
-  camera: {pitch_deg: 26}
+  # Pitched 26 deg down so both hips stay in the image at the loading distance (seed 000
+  # §III-B), through a wide-angle lens (fx = fy = 420 px: 75 x 60 deg, a D455-class RGB-D
+  # camera) so a hand waved above the head is still in the image at the 3 m lock distance
+  # (the default 69 x 42 deg lens cannot show both; the neural gesture recogniser needs it).
+  camera: {pitch_deg: 26, fx: 420, fy: 420}
 workers:
   - id: worker
     height: 1.68
@@ -52,7 +56,7 @@ workers:
       - {transition: {duration: 0.7}}
       - {load: {for: 5}}
       - {stand: 20}
-recognisers: {gesture: oracle, activity: neural}
+recognisers: {gesture: neural, activity: neural}
 expect:
   - {mode: follow, at: 8}
   - {min_gap: 0.3}

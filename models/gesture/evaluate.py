@@ -10,8 +10,8 @@ Figures printed (and written with ``--json PATH``):
    NB, SVM (trained on the same training windows, regenerated from the model card's seed)
    and the LSTM, plus the feature ablation (seed-002 angles only vs. our full set, LR);
 3. false commands per 10 simulated minutes while a worker stands, walks or harvests,
-   streamed through :class:`NeuralGestureRecogniser` under the gate
-   (confidence >= 0.7 held 0.3 s, re-armed after 0.5 s of another label);
+   streamed through :class:`NeuralGestureRecogniser` and the runtime's command gate
+   (:class:`agribot.commands.CommandGateFilter` with the mission defaults);
 4. accuracy and confusion matrix on the real recordings (skipped when the folder is absent).
 """
 
@@ -21,7 +21,6 @@ import argparse
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,8 +28,9 @@ from rich.console import Console
 from rich.table import Table
 from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
 
+from agribot.commands import CommandGateFilter
 from agribot.gestures import default_command_map
-from agribot.mission import Camera, Perception
+from agribot.mission import Camera, CommandGate, Perception
 from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
 from models.gesture.baselines import BASELINES, flatten, make_baseline
@@ -47,50 +47,27 @@ TARGET_MACRO_F1 = 0.95
 TARGET_FALSE_PER_10_MIN = 1.0
 
 
-@dataclass(frozen=True)
-class Gate:
-    """The command gate used to count false commands (mission ``command_gate`` defaults)."""
-
-    min_confidence: float = 0.7
-    hold: float = 0.3  # [s]
-    rearm: float = 0.5  # [s]
+#: The command gate used to count false commands: the mission ``command_gate`` defaults.
+Gate = CommandGate
 
 
 def count_commands(estimates: Sequence[Estimate | None], times: Sequence[float],
-                   command_map: dict[str, str], gate: Gate) -> list[tuple[float, str]]:  # fmt: skip
-    """(time, gesture) of every command the gate would fire on this estimate stream.
-
-    A gesture fires once its label has had confidence >= ``min_confidence`` continuously
-    for ``hold`` seconds; the same gesture fires again only after ``rearm`` seconds of
-    anything else.
-    """
-    fired: list[tuple[float, str]] = []
-    run_label, run_start = None, 0.0
-    armed: dict[str, bool] = {}
-    other_since: dict[str, float] = {}
+                   command_map: dict[str, str], gate: CommandGate) -> list[tuple[float, str]]:  # fmt: skip
+    """(time, gesture) of every command the runtime's gate (:class:`CommandGateFilter`) fires
+    on this estimate stream of one person."""
+    flt = CommandGateFilter(gate, command_map)
+    fired = []
     for est, t in zip(estimates, times, strict=True):
-        label = est.label if est is not None and est.confidence >= gate.min_confidence else None
-        for g in list(armed):
-            if g != label:
-                other_since.setdefault(g, t)
-                if t - other_since[g] >= gate.rearm:
-                    armed[g] = True
-            else:
-                other_since.pop(g, None)
-        if label != run_label:
-            run_label, run_start = label, t
-        if label is None or label not in command_map:
-            continue
-        if armed.get(label, True) and t - run_start >= gate.hold - 1e-6:
-            fired.append((t, label))
-            armed[label] = False
-            other_since.pop(label, None)
+        ev = flt.update(0, est, float(t))
+        if ev is not None:
+            fired.append((float(t), ev.gesture))
     return fired
 
 
 def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed: int,
-                       gate: Gate = Gate()) -> dict[str, float]:  # fmt: skip
+                       gate: CommandGate | None = None) -> dict[str, float]:  # fmt: skip
     """False commands per 10 simulated minutes for each stream kind (and all together)."""
+    gate = gate or CommandGate()
     cmap = default_command_map()
     out: dict[str, float] = {}
     total, total_min = 0, 0.0
@@ -131,6 +108,9 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "per_class_f1": {c: round(float(v), 4) for c, v in zip(model.classes, f1, strict=True)},
         "false_commands_per_10_min": {k: round(v, 2) for k, v in fcr.items()},
         "false_command_minutes_per_kind": minutes,
+        "false_command_target_per_10_min": TARGET_FALSE_PER_10_MIN,
+        "streaming": {"agree_windows": rec.agree, "smoothing_windows": rec.smoothing, "backend": rec.backend,
+                      "gate": CommandGate().model_dump()},
     }
 
 
@@ -229,7 +209,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     rec = NeuralGestureRecogniser(args.weights)
     fcr = false_command_rate(rec, args.minutes, seed)
     verdict = "meets" if fcr["all"] <= TARGET_FALSE_PER_10_MIN else "MISSES"
-    con.print(f"false commands per 10 simulated min (gate conf >= 0.7 held 0.3 s, {args.minutes:g} min "
+    con.print(f"false commands per 10 simulated min (recogniser agree {rec.agree}, smoothing {rec.smoothing}; "
+              f"runtime gate, mission defaults; {args.minutes:g} min "
               f"per kind): " + ", ".join(f"{k} {v:.2f}" for k, v in fcr.items())
               + f" -> {verdict} the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
     figures["false_commands_per_10_min"] = fcr

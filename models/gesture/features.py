@@ -27,7 +27,14 @@ Extras (``FEATURE_SETS["full"]``; measured by ``agribot eval gesture``'s ablatio
 - time derivatives of all the arm features above (angular and hand velocity) [1/s];
 - whole body: body-centre speed across and along the line of sight [m/s] (a least-squares
   slope over the window, so depth noise averages out), torso pitch, knee angles, ankle
-  spread across the view and in height / trunk length, and the fraction of leg joints seen.
+  spread across the view and in height / trunk length, and the fraction of leg joints seen;
+- per sample, whether each elbow and wrist was seen (1) or filled in / missing (0): a wrist
+  may leave the image (a hanging hand below the frame close to the robot, a raised hand
+  above it), and the network learns what a missing wrist means from where the elbow is.
+
+Readability (:func:`arms_readable`): both shoulders and both elbows must be seen in at
+least ``MIN_ARM_VISIBLE`` of the samples; wrists may be missing (their features are then
+zero and their ``seen_*`` flags say so).
 """
 
 from __future__ import annotations
@@ -45,11 +52,17 @@ MIN_JOINT_CONFIDENCE = 0.5  # below this a joint counts as missing (occluded, dr
 MIN_ARM_VISIBLE = 0.6  # fraction of window samples each arm joint must be seen in
 MAX_GAP_S = 0.25  # a window sample farther than this from any frame is missing [s]
 
-#: Joints a gesture cannot be read without: both shoulders, elbows and wrists.
+#: The arm joints: both shoulders, elbows and wrists.
 ARM_CHAIN: tuple[int, ...] = (
     Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW,
     Joint.RIGHT_ELBOW, Joint.LEFT_WRIST, Joint.RIGHT_WRIST,
 )  # fmt: skip
+#: Joints a gesture cannot be read without: both shoulders and both elbows.
+REQUIRED_JOINTS: tuple[int, ...] = (
+    Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW,
+)  # fmt: skip
+#: Joints whose per-sample visibility is a feature.
+SEEN_JOINTS: tuple[int, ...] = (Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW, Joint.LEFT_WRIST, Joint.RIGHT_WRIST)
 LEG_JOINTS: tuple[int, ...] = (
     Joint.LEFT_KNEE, Joint.RIGHT_KNEE, Joint.LEFT_ANKLE, Joint.RIGHT_ANKLE,
 )  # fmt: skip
@@ -62,6 +75,7 @@ _ARM_NAMES = (
 _BODY_NAMES = (
     "speed_across", "speed_along", "torso_pitch", "knee_left", "knee_right",
     "ankle_spread", "ankle_lift", "legs_seen",
+    "seen_left_elbow", "seen_right_elbow", "seen_left_wrist", "seen_right_wrist",
 )  # fmt: skip
 FEATURE_NAMES: tuple[str, ...] = (
     *(f"{s}_{n}" for s in ("left", "right") for n in _ARM_NAMES),
@@ -132,8 +146,11 @@ def joint_visibility(window: np.ndarray) -> np.ndarray:
 
 
 def arms_readable(window: np.ndarray) -> np.ndarray:
-    """Whether each window shows every arm joint often enough to read a gesture. (N,) bool."""
-    vis = joint_visibility(check_window(window))[..., list(ARM_CHAIN)]  # (N, T, 6)
+    """Whether each window shows both shoulders and elbows often enough to read a gesture.
+
+    Shape: (N, T, 17, 4) -> (N,) bool. Wrists may be missing (out of the image).
+    """
+    vis = joint_visibility(check_window(window))[..., list(REQUIRED_JOINTS)]  # (N, T, 4)
     return (vis.mean(axis=1) >= MIN_ARM_VISIBLE).all(axis=1)
 
 
@@ -301,6 +318,7 @@ def _window_features(window: np.ndarray) -> np.ndarray:
             np.where(np.isfinite(spread), spread, 0.0),
             np.where(np.isfinite(lift), lift, 0.0),
             np.broadcast_to(legs_seen[:, None], (N, T)),
+            *(seen[:, :, j].astype(np.float64) for j in SEEN_JOINTS),
         ],
         axis=-1,
     )

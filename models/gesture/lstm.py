@@ -8,7 +8,10 @@ in the weights file with the class list, the feature set and the window paramete
 
 from __future__ import annotations
 
+import hashlib
+import io
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -73,37 +76,113 @@ class GestureModel:
         x = torch.from_numpy(self.standardise(feats))
         return torch.softmax(self.net(x), dim=-1).numpy()
 
-    def streaming(self) -> StreamingClassifier:
-        """A copy specialised for one window at a time (traced and frozen: less overhead)."""
-        return StreamingClassifier(self)
+    def streaming(self, backend: str | None = None) -> StreamingClassifier:
+        """A classifier specialised for streaming (onnxruntime, else TorchScript)."""
+        return StreamingClassifier(self, backend)
+
+
+BACKENDS = ("onnxruntime", "torchscript", "eager")
+PARITY = 1e-4  # largest |torch - onnxruntime| logit accepted when the session is built
+_ONNX_CACHE: dict[str, bytes] = {}  # weights digest -> ONNX model, one export per process
+
+
+def _digest(net: nn.Module) -> str:
+    h = hashlib.sha256()
+    for name, tensor in net.state_dict().items():
+        h.update(name.encode())
+        h.update(tensor.detach().cpu().numpy().tobytes())
+    return h.hexdigest()
+
+
+def _onnx_session(net: nn.Module, n_features: int) -> Any:
+    """An onnxruntime session (one thread) of ``net`` for (N, T, F) inputs, N dynamic.
+
+    The network is exported in memory with torch's TorchScript-based exporter (about 0.5 s,
+    once per process and weights). Raises ImportError without onnxruntime.
+    """
+    import onnxruntime as ort
+
+    key = _digest(net)
+    if key not in _ONNX_CACHE:
+        buf = io.BytesIO()
+        with warnings.catch_warnings():  # deprecation and batch-size notes of the exporter
+            warnings.simplefilter("ignore")
+            torch.onnx.export(net, (torch.zeros(1, WINDOW_SAMPLES, n_features),), buf,
+                              input_names=["input"], output_names=["logits"],
+                              dynamic_axes={"input": {0: "n"}, "logits": {0: "n"}}, dynamo=False)  # fmt: skip
+        _ONNX_CACHE[key] = buf.getvalue()
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    return ort.InferenceSession(_ONNX_CACHE[key], opts, providers=["CPUExecutionProvider"])
+
+
+def _softmax(z: np.ndarray) -> np.ndarray:
+    e = np.exp(z - z.max(axis=-1, keepdims=True))
+    return e / e.sum(axis=-1, keepdims=True)
 
 
 class StreamingClassifier:
-    """One-window inference for the streaming recogniser. Shape: (1, T, F_all) -> (C,).
+    """Window inference for the streaming recogniser. Shape: (N, T, F_all) -> (N, C) with
+    :meth:`many` (several people in one call), (1, T, F_all) -> (C,) with ``__call__``.
 
-    The network is traced and frozen with TorchScript for a (1, T, F) input, which removes
-    most of the Python overhead of three ``nn.LSTM`` calls; the eager network is used where
-    tracing is unavailable. Same numbers either way (checked by the tests).
+    Run-time path: onnxruntime on one thread (about 4x faster than torch for this small
+    LSTM, measured by ``python -m models.gesture.bench``), checked against torch when built;
+    without onnxruntime (extra ``agribot[onnx]``), with ``AGRIBOT_ONNX=0``, or when the
+    export fails or disagrees, TorchScript (traced and frozen), else the eager network.
+    ``backend`` forces one of :data:`BACKENDS`. Same numbers either way (tests check parity).
     """
 
-    def __init__(self, model: GestureModel) -> None:
+    def __init__(self, model: GestureModel, backend: str | None = None) -> None:
+        if backend is not None and backend not in BACKENDS:
+            raise ValueError(f"unknown gesture backend {backend!r}; known: {', '.join(BACKENDS)}")
         self.model = model
-        self._cols = list(model.columns)
+        self._cols = np.array(model.columns)
         self._mean = model.mean.astype(np.float32)
         self._inv_std = (1.0 / model.std).astype(np.float32)
         model.net.eval()
-        example = torch.zeros(1, WINDOW_SAMPLES, len(self._cols))
+        self._session: Any = None
         self._forward: torch.nn.Module = model.net
-        try:
-            with torch.inference_mode():
-                self._forward = torch.jit.freeze(torch.jit.trace(model.net, example))
-        except Exception:  # tracing is an optimisation only
-            self._forward = model.net
+        self.backend = "eager"
+        if backend == "onnxruntime" or (backend is None and os.environ.get("AGRIBOT_ONNX", "1") != "0"):
+            try:
+                self._session = _onnx_session(model.net, len(self._cols))
+                self._check_parity()
+                self.backend = "onnxruntime"
+            except Exception:  # onnxruntime missing, the export failed or disagrees: torch below
+                self._session = None
+                if backend == "onnxruntime":
+                    raise
+        if self._session is None and backend in (None, "torchscript"):
+            example = torch.zeros(1, WINDOW_SAMPLES, len(self._cols))
+            try:
+                with torch.inference_mode():
+                    self._forward = torch.jit.freeze(torch.jit.trace(model.net, example))
+                self.backend = "torchscript"
+            except Exception:  # tracing is an optimisation only
+                if backend == "torchscript":
+                    raise
 
-    @torch.inference_mode()
-    def __call__(self, feats: np.ndarray) -> np.ndarray:
+    def _check_parity(self) -> None:
+        """Raise unless onnxruntime matches torch (to ``PARITY``) on two random windows."""
+        x = np.random.default_rng(0).standard_normal((2, WINDOW_SAMPLES, len(self._cols))).astype(np.float32)
+        got = self._session.run(None, {"input": x})[0]
+        with torch.inference_mode():
+            want = self.model.net(torch.from_numpy(x)).numpy()
+        if not np.allclose(got, want, atol=PARITY, rtol=0.0):
+            raise RuntimeError(f"onnxruntime differs from torch by {np.abs(got - want).max():.2e}")
+
+    def many(self, feats: np.ndarray) -> np.ndarray:
+        """Class probabilities of N windows at once. (N, T, F_all) -> (N, C)."""
         x = (feats[..., self._cols].astype(np.float32) - self._mean) * self._inv_std
-        return torch.softmax(self._forward(torch.from_numpy(x)), dim=-1)[0].numpy()
+        if self._session is not None:
+            return _softmax(self._session.run(None, {"input": x})[0])
+        with torch.inference_mode():
+            return torch.softmax(self._forward(torch.from_numpy(x)), dim=-1).numpy()
+
+    def __call__(self, feats: np.ndarray) -> np.ndarray:
+        return self.many(feats)[0]
 
 
 class GestureWeightsError(RuntimeError):

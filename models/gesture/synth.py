@@ -8,19 +8,25 @@ the robot frame, exactly as the runtime's recogniser receives it.
 What varies (per *subject*, fixed for a person): body height 1.50-1.95 m and limb ratios
 (±4 %), build, personal tempo, amplitude and hand-height habits, gait and postural sway.
 Per *clip*: tempo (×0.6-1.7), amplitude, hand height, phase, tremor, facing angle to the
-camera (±70°), distance 1.5-10 m, bearing inside the field of view, camera height and
-pitch, perception noise (pixel 0.5-3 px, depth 0.4-2 cm at 1 m, dropout 0-8 %), a foliage
-box hiding the lower body in 30 % of clips, and the real onset: idle -> movement -> idle.
+camera (±70°), distance (half the clips 1.2-4.5 m, where workers signal a following robot
+and hands leave the image, half 1.5-10 m), bearing inside the field of view, camera height
+(1.0-1.8 m), pitch (0-28°) and lens (a third of clips wide-angle, fx 380-615 px),
+perception noise (pixel 0.5-3 px, depth 0.4-2 cm at 1 m, dropout 0-8 %), a foliage box
+hiding the lower body in 30 % of clips, and the real onset: idle -> movement -> idle.
 
 Classes: every registered gesture with a motion is synthesised by
 :func:`agribot.gestures.gesture_posture`; ``walking`` by the gait model; ``standing`` is
 every stationary non-signalling behaviour: relaxed standing with sway, hands on hips,
-arms crossed, hands behind the back, touching the face, holding a crate, and the harvest
-and loading postures of seed 000 (a worker at work is not signalling).
+arms crossed, hands behind the back, touching the face, a hand to the head or hat
+(scratching, wiping the brow), reaching forward to a crate or branch at chest height,
+holding a crate, turning on the spot, and the harvest and loading postures of seed 000
+(a worker at work is not signalling): the hard negatives of the command classes.
 
 Windows (1 s at 10 Hz) are labelled from the gesture envelope: the gesture when at least
-half its samples are in the movement, the idle class when at most a fifth are, and left
-out of training in between (an onset is neither).
+half its samples are in the movement, the idle class when at most a fifth are or when the
+movement has been released before the window's last ``RELEASED_SAMPLES`` samples (the tail
+of a gesture is not another gesture), and left out of training otherwise (an onset is
+neither).
 """
 
 from __future__ import annotations
@@ -48,6 +54,10 @@ from models.gesture.features import RATE_HZ, WINDOW_SAMPLES
 
 POSITIVE_FRACTION = 0.5  # window samples in the movement needed to call it the gesture
 IDLE_FRACTION = 0.2  # at most this many and the window is the idle class
+RELEASED_SAMPLES = 3  # a window whose last samples are all out of the movement is idle
+NEAR_FRACTION = 0.5  # clips placed near the robot (1.2-4.5 m)
+WIDE_LENS_FRACTION = 0.33  # clips seen through a wide-angle lens
+IDLE_BALANCE = {"standing": 6, "walking": 2}  # idle windows kept per window of a command class
 HFOV_MARGIN = 0.8  # keep people inside this fraction of the horizontal half field of view
 
 
@@ -98,8 +108,8 @@ def _smoothstep(x: np.ndarray) -> np.ndarray:
 
 
 def _placement(rng: np.random.Generator, camera: Camera, walking: bool) -> tuple[float, float, float]:
-    """(x, y, heading) in the robot frame: 1.5-10 m away, in view, facing the camera ±70°."""
-    dist = float(rng.uniform(1.5, 10.0))
+    """(x, y, heading) in the robot frame: 1.2-10 m away, in view, facing the camera ±70°."""
+    dist = float(rng.uniform(1.2, 4.5) if rng.random() < NEAR_FRACTION else rng.uniform(1.5, 10.0))
     half_fov = math.atan(camera.cx / camera.fx) * HFOV_MARGIN
     bearing = float(rng.uniform(-half_fov, half_fov))
     if walking:
@@ -110,7 +120,8 @@ def _placement(rng: np.random.Generator, camera: Camera, walking: bool) -> tuple
 
 
 def _camera_and_perception(rng: np.random.Generator) -> tuple[Camera, Perception]:
-    camera = Camera(height=float(rng.uniform(1.0, 1.8)), pitch_deg=float(rng.uniform(0.0, 22.0)))
+    f = float(rng.uniform(380.0, 615.0)) if rng.random() < WIDE_LENS_FRACTION else 615.0
+    camera = Camera(height=float(rng.uniform(1.0, 1.8)), pitch_deg=float(rng.uniform(0.0, 28.0)), fx=f, fy=f)
     perception = Perception(
         pixel_sigma=float(rng.uniform(0.5, 3.0)),
         depth_sigma=float(rng.uniform(0.004, 0.02)),
@@ -131,7 +142,9 @@ def _foliage(rng: np.random.Generator, x: float, y: float) -> Occluders | None:
     return Occluders([box])
 
 
-STANDING_KINDS = ("relaxed", "hips", "crossed", "behind", "face", "carry", "harvest", "loading")
+STANDING_KINDS = ("relaxed", "hips", "crossed", "behind", "face", "carry", "harvest", "loading",
+                  "head", "reach", "turn")
+STANDING_WEIGHTS = (0.2, 0.06, 0.06, 0.05, 0.08, 0.08, 0.2, 0.08, 0.07, 0.07, 0.05)
 
 
 def _standing_posture(kind: str, t: float, subj: Subject, rng_vals: dict[str, float]) -> Posture:
@@ -161,6 +174,22 @@ def _standing_posture(kind: str, t: float, subj: Subject, rng_vals: dict[str, fl
         if rng_vals["side"] > 0:
             return base.with_(left_hand=hand, elbow_pole_left=(-0.2, 1.0, -0.8))
         return base.with_(right_hand=(hand[0], -hand[1], hand[2]), elbow_pole_right=(-0.2, -1.0, -0.8))
+    if kind in ("head", "reach"):  # one hand briefly to the head / forward to a crate, then back
+        w = float(_smoothstep(np.array((t - rng_vals["t0"]) / 0.4)))
+        w *= float(_smoothstep(np.array((rng_vals["t0"] + rng_vals["dur"] - t) / 0.4)))
+        if kind == "head":  # top or side of the head, scratching: small fast rubbing
+            rub = 0.03 * a * math.sin(2.0 * math.pi * 3.0 * t)
+            target = (0.1 * a, -0.15 * a + rub, 0.55 * a + 0.1 * a * rng_vals["crop"])
+        else:  # forward at waist to chest height, as if taking a crate or a branch
+            target = (0.75 * a, 0.05 * a, -0.35 * a + 0.6 * a * rng_vals["crop"])
+        hang = (0.0, 0.0, -0.97 * a)
+        hand = tuple(h + w * (g - h) for h, g in zip(hang, target, strict=True))
+        pole = (-0.2, 1.0, -0.8) if kind == "head" else (-0.3, 1.0, -1.0)
+        if rng_vals["side"] > 0:
+            return base.with_(left_hand=hand, elbow_pole_left=pole)
+        return base.with_(right_hand=(hand[0], -hand[1], hand[2]), elbow_pole_right=(pole[0], -pole[1], pole[2]))
+    if kind == "turn":  # turning on the spot is a heading change (see ``_heading_offset``)
+        return base
     if kind == "carry":
         return blend_postures(base, carry_posture(d), 1.0, d)
     style = ActivityStyle(tempo=rng_vals["tempo"], reach=rng_vals["reach"],
@@ -171,6 +200,12 @@ def _standing_posture(kind: str, t: float, subj: Subject, rng_vals: dict[str, fl
     if kind == "loading":
         return loading_posture(t, d, style)
     raise ValueError(f"unknown standing kind {kind!r}")
+
+
+def _heading_offset(t: float, vals: dict[str, float]) -> float:
+    """Turning on the spot: 90-180° to ``side`` over ``dur`` seconds from ``t0`` [rad]."""
+    w = float(_smoothstep(np.array((t - vals["t0"]) / max(vals["dur"], 0.3))))
+    return vals["side"] * math.radians(90.0 + 225.0 * (vals["reach"] - 0.8)) * w
 
 
 def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id: int = 0,
@@ -228,8 +263,7 @@ def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id
     elif label == "standing":
         duration = float(rng.uniform(2.0, 5.0))
         times = np.arange(0.0, duration, dt)
-        kind = STANDING_KINDS[int(rng.choice(len(STANDING_KINDS),
-                                             p=[0.25, 0.07, 0.07, 0.06, 0.1, 0.1, 0.25, 0.1]))]  # fmt: skip
+        kind = STANDING_KINDS[int(rng.choice(len(STANDING_KINDS), p=STANDING_WEIGHTS))]
         vals = {
             "t0": float(rng.uniform(0.0, duration - 0.8)), "dur": float(rng.uniform(0.8, 2.0)),
             "side": float(rng.choice([-1.0, 1.0])), "tempo": float(rng.uniform(0.5, 1.3)),
@@ -238,7 +272,7 @@ def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id
         }  # fmt: skip
         world = np.stack([
             body_to_world(body.joints(_standing_posture(kind, float(t) + t_offset, subject, vals)),
-                          x, y, heading)
+                          x, y, heading + (_heading_offset(float(t), vals) if kind == "turn" else 0.0))
             for t in times
         ])  # fmt: skip
         env = np.ones(len(times))
@@ -267,10 +301,12 @@ def clip_windows(clip: Clip, stride: int = 2) -> tuple[np.ndarray, list[str | No
         if clip.label in IDLE_CLASSES:
             labels.append(clip.label)
             continue
-        frac = float(np.mean(clip.envelope[s:s + T] > 0.5))
+        inside = clip.envelope[s:s + T] > 0.5
+        frac = float(np.mean(inside))
+        released = bool(inside.any()) and not inside[-RELEASED_SAMPLES:].any()  # a tail, not an onset
         if frac >= POSITIVE_FRACTION:
             labels.append(clip.label)
-        elif frac <= IDLE_FRACTION:
+        elif frac <= IDLE_FRACTION or released:
             labels.append(clip.idle_label)
         else:
             labels.append(None)
@@ -315,7 +351,8 @@ def build_windows(
     them. ``stream_seconds`` adds that much of each :func:`idle_stream` kind per subject
     group (hard negatives with transitions between behaviours; windows whose samples are
     not all one label are left out). With ``balance`` every class keeps as many windows as
-    the rarest one has (standing keeps three times that: it covers the most behaviours).
+    the rarest one has, the idle classes :data:`IDLE_BALANCE` times that (standing covers
+    the most behaviours, and idle windows are the hard negatives of every command).
     """
     from models.gesture.features import arms_readable, window_features
 
@@ -374,7 +411,7 @@ def build_windows(
         sel_parts = []
         for ci, c in enumerate(classes):
             idx = np.flatnonzero(y == ci)
-            limit = 3 * cap if c == "standing" else cap
+            limit = IDLE_BALANCE.get(c, 1) * cap
             sel_parts.append(np.sort(keep_rng.permutation(idx)[:limit]))
         sel = np.concatenate(sel_parts)
         f, y, s, d = f[sel], y[sel], s[sel], d[sel]
@@ -412,7 +449,7 @@ def idle_stream(kind: str, duration: float, rng: np.random.Generator, subject: S
     t = 0.0
     while t < duration:
         if kind == "walking" and rng.random() < 0.75:
-            dist, bearing = float(rng.uniform(2.0, 9.0)), float(rng.uniform(-half_fov, half_fov))
+            dist, bearing = float(rng.uniform(1.5, 9.0)), float(rng.uniform(-half_fov, half_fov))
             gx, gy = dist * math.cos(bearing), dist * math.sin(bearing)
             speed = float(rng.uniform(0.5, 1.4))
             length = max(math.hypot(gx - x, gy - y), 0.3)
@@ -430,9 +467,10 @@ def idle_stream(kind: str, duration: float, rng: np.random.Generator, subject: S
         else:
             seg = float(rng.uniform(3.0, 20.0 if kind != "walking" else 4.0))
             if kind == "harvest":
-                sub = str(rng.choice(["harvest"] * 6 + ["loading", "carry"]))
+                sub = str(rng.choice(["harvest"] * 6 + ["loading", "carry", "reach", "head"]))
             else:
-                sub = str(rng.choice(["relaxed", "relaxed", "hips", "crossed", "behind", "face", "carry"]))
+                sub = str(rng.choice(["relaxed", "relaxed", "hips", "crossed", "behind", "face", "carry",
+                                      "head", "reach"]))  # the evaluation's streams: one of each
             vals = {
                 "t0": t + float(rng.uniform(0.0, max(seg - 1.0, 0.1))),
                 "dur": float(rng.uniform(0.8, 2.0)),

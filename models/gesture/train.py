@@ -39,7 +39,7 @@ class TrainConfig:
     clips_per_class: int = 200
     subjects: int = 80
     stride: int = 2
-    stream_seconds: float = 90.0  # idle/walk/harvest streams per subject group [s]
+    stream_seconds: float = 240.0  # idle/walk/harvest streams per subject group [s]
     feature_set: str = "full"
     max_epochs: int = 500
     patience: int = 20  # early stopping [epochs]
@@ -220,6 +220,12 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         f"{cfg['stride']} samples, balanced: {meta['windows']} windows "
         f"({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
         "Validation: 25 % of the subjects. No real recording was used for training.",
+        "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: a window needs "
+        "both shoulders and elbows, wrists may be missing and are flagged per sample), camera "
+        "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
+        "±70°. Hard negatives in `standing`: hand to the face or head (scratching), reaching "
+        "forward to a crate, turning on the spot, carrying, harvesting and loading; the released "
+        "tail of a gesture is `standing`.",
         f"- Validation (unseen training-split subjects): loss {meta['val_loss']:.4f}, "
         f"accuracy {meta['val_acc']:.4f}.",
         "- Fist: 17 body joints cannot show a hand shape; a fist is the forearm raised in front "
@@ -227,6 +233,11 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "",
     ]
     if metrics:
+        fc = metrics["false_commands_per_10_min"]["all"]  # type: ignore[index]
+        target = metrics["false_command_target_per_10_min"]
+        lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
+                  f"of standing/walking/harvesting {fc} (target <= {target}: "
+                  f"{'meets' if fc <= target else 'MISSES'}).", ""]  # fmt: skip
         lines += ["## Measured by `agribot eval gesture` (held-out synthetic subjects)", "",
                   "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
     path.write_text("\n".join(lines))
