@@ -49,13 +49,32 @@ SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they
 
 @dataclass(frozen=True)
 class TickTimes:
-    """Wall-clock cost of one tick's stages [s] (for ``agribot bench``)."""
+    """Wall-clock cost of one tick's stages [s] (for ``agribot bench``), in tick order.
 
-    sim: float
-    perception: float
-    recognisers: float
+    ``sense`` and ``step`` are the simulator (camera, sensors; moving robot and workers) and
+    ``record`` the recorder and invariant monitor: none of them runs on a robot. The robot's
+    own work is ``localise`` .. ``control`` (:attr:`robot`).
+    """
+
+    sense: float
+    localise: float
+    geometry: float  # deprojection, pitch, robot frame, following point (Eq 12-14) per detection
+    tracking: float  # association, lower-limb prediction + fusion, Kalman filters
+    recognisers: float  # gesture (every person in view) and activity (the locked worker)
     tree: float
-    control: float
+    control: float  # follow / path control and the safety governor
+    record: float
+    step: float
+
+    @property
+    def robot(self) -> float:
+        """Seconds of the stages a robot runs (everything but the simulator and recorder)."""
+        return self.localise + self.geometry + self.tracking + self.recognisers + self.tree + self.control
+
+    @property
+    def total(self) -> float:
+        """Seconds of the whole tick, simulator and recorder included."""
+        return self.robot + self.sense + self.record + self.step
 
 
 class MissionRunner:
@@ -110,6 +129,7 @@ class MissionRunner:
         self._last_frame_t = 0.0
         self.profile = profile
         self.times: list[TickTimes] = []
+        self._clock: _Clock | _NullClock = _Clock() if profile else _NullClock()
 
     # ------------------------------------------------------------------ wiring helpers
     def _truth(self, kind: str) -> Callable[[int, float], str | None]:
@@ -153,31 +173,37 @@ class MissionRunner:
     # ------------------------------------------------------------------ the tick
     def tick(self) -> SafeCommand:
         """Run one tick at the simulator's current time and advance the simulator."""
-        clock = _Clock(self.profile)
+        clock = self._clock
+        clock.start()
         m, t = self.mission, self.sim.t
         frame = self.sim.sense()
-        clock.lap("sim")
+        clock.lap("sense")
 
         self.localiser.predict(frame.odometry_v, frame.imu_heading, self._dt_last)
         if frame.gnss is not None:
             self.localiser.correct(frame.gnss)
         pose = self.localiser.pose
+        clock.lap("localise")
         if frame.camera_fresh:  # a stalled camera says nothing: no misses are counted either
             obs = self._observations(frame, pose)
+            clock.lap("geometry")
             self._last_frame_t = frame.t
             for tid in self.tracker.update(t, obs, self._in_view(pose), pose):
                 self.gesture.forget(tid)
                 self.activity.forget(tid)
                 self.gate.forget(tid)
-        clock.lap("perception")
+        clock.lap("tracking")
 
         locked = self.reader.locked_id if self.reader.exists("locked_id") else None
         locked_before = locked
         commands: list[CommandEvent] = []
-        for tr in self.tracker.confirmed():
-            if tr.last_seen != t:
-                continue
-            est = self.gesture.update(tr.id, t, tr.skeleton)
+        in_view = [tr for tr in self.tracker.confirmed() if tr.last_seen == t]
+        # A recogniser with update_many (the neural gesture LSTM) takes everyone in one batch;
+        # it draws no random numbers, so calling it before the others changes nothing else.
+        update_many = getattr(self.gesture, "update_many", None)
+        batched = update_many([(tr.id, t, tr.skeleton) for tr in in_view]) if update_many and in_view else None
+        for k, tr in enumerate(in_view):
+            est = batched[k] if batched is not None else self.gesture.update(tr.id, t, tr.skeleton)
             ev = self.gate.update(tr.id, est, t)
             if ev is not None:
                 commands.append(ev)
@@ -211,7 +237,7 @@ class MissionRunner:
             perception_age=t - self._last_frame_t,
         )  # fmt: skip
         self.writer.snapshot = snap
-        self.tree.tick()
+        self._tick_tree()
         mode: Mode = self.reader.mode
         goal: Goal = self.reader.goal
         clock.lap("tree")
@@ -245,14 +271,26 @@ class MissionRunner:
                                     self.recorder.nearest_person_x)
         if broken:
             self.recorder.violation(t, broken)
+        clock.lap("record")
         dt = self.dt
         if m.tick_jitter > 0.0:
             dt *= 1.0 + m.tick_jitter * (2.0 * float(self.rng_clock.random()) - 1.0)
         self._dt_last = dt
         self.sim.step(safe.v, safe.w, dt)
         if self.profile:
-            self.times.append(TickTimes(**clock.laps))
+            clock.lap("step")
+            self.times.append(TickTimes(**{k: clock.laps.get(k, 0.0) for k in TickTimes.__dataclass_fields__}))
         return safe
+
+    def _tick_tree(self) -> None:
+        """One tick of the tree. Without visitors or tick handlers this is ``root.tick_once()``:
+        ``BehaviourTree.tick`` would also walk every node once more to offer it to (no) visitors."""
+        tree = self.tree
+        if tree.visitors or tree.pre_tick_handlers or tree.post_tick_handlers:
+            tree.tick()
+            return
+        tree.root.tick_once()
+        tree.count += 1
 
     def _control(self, goal: Goal, pose: PoseEstimate, people: list[tuple[float, float]]) -> tuple[float, float]:
         if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
@@ -297,18 +335,32 @@ class RunFailedError(RuntimeError):
 
 
 class _Clock:
-    """Stage timer that costs nothing when profiling is off."""
+    """Stage timer of a profiled run: ``start`` each tick, then ``lap(name)`` after each stage."""
 
-    def __init__(self, on: bool) -> None:
+    def __init__(self) -> None:
         import time
 
-        self.on = on
         self._now = time.perf_counter
-        self._t = self._now() if on else 0.0
+        self._t = 0.0
         self.laps: dict[str, float] = {}
 
+    def start(self) -> None:
+        self.laps = {}
+        self._t = self._now()
+
     def lap(self, name: str) -> None:
-        if self.on:
-            now = self._now()
-            self.laps[name] = now - self._t
-            self._t = now
+        now = self._now()
+        self.laps[name] = now - self._t
+        self._t = now
+
+
+class _NullClock:
+    """The clock of an unprofiled run: one empty method call per stage, nothing else."""
+
+    laps: dict[str, float] = {}  # noqa: RUF012 -- never written
+
+    def start(self) -> None:
+        pass
+
+    def lap(self, name: str) -> None:
+        pass

@@ -3,10 +3,15 @@
 Each trial is one mission run with a seed, a perception-noise scale (pixel, depth and
 dropout multiplied together) and an occlusion level (the chance per tick of a camera stall
 plus extra joint dropout). Trials run on a local process pool (all cores by default) or,
-with ``--ray ADDRESS``, on a Ray cluster (optional extra ``agribot[ray]``). Every finished
-trial is appended to ``trials.jsonl`` in the output folder, so an interrupted sweep resumes
-without redoing finished trials. Aggregates carry 95 % confidence intervals (normal
-approximation: mean +- 1.96 s / sqrt(n)).
+with ``--ray ADDRESS``, as Ray tasks (optional extra ``agribot[ray]``): ``local`` starts a
+local Ray instance with ``--jobs`` CPUs, ``auto`` or an address joins a running cluster (trials
+name mission files by path, so every node needs this checkout at the same path). Every
+finished trial is appended to ``trials.jsonl`` in the output folder as it arrives, so an
+interrupted sweep -- on either backend -- resumes without redoing finished trials. A trial
+depends only on its mission, seed, noise and occlusion, and aggregates sort each figure's
+values before summing, so the pool and Ray give identical aggregates whatever order trials
+finish in. Aggregates carry 95 % confidence intervals (normal approximation: mean +- 1.96 s /
+sqrt(n)).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import math
 import os
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -98,17 +104,35 @@ def aggregate(trials: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def _ray_map(address: str, specs: list[tuple[str, int, float, float]]):  # type: ignore[no-untyped-def]
+def _ray_init(address: str, jobs: int):  # type: ignore[no-untyped-def]
+    """Connect to Ray: ``local`` starts a local instance with ``jobs`` CPUs (or reuses one this
+    process already started), anything else (``auto``, ``ray://host:10001``, ``host:6379``) is a
+    cluster address. Returns the ``ray`` module and whether this call started Ray."""
     try:
         import ray
     except ModuleNotFoundError:
         raise SystemExit("--ray needs the optional extra: pip install 'agribot[ray]'") from None
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(run_trial)
-    pending = [remote.remote(s) for s in specs]
-    while pending:
-        done, pending = ray.wait(pending, num_returns=1)
-        yield ray.get(done[0])
+    if ray.is_initialized():
+        return ray, False
+    if address == "local":
+        ray.init(num_cpus=max(jobs, 1), include_dashboard=False, log_to_driver=False)
+    else:
+        ray.init(address=address, log_to_driver=False)
+    return ray, True
+
+
+def _ray_map(address: str, specs: list[tuple[str, int, float, float]], jobs: int):  # type: ignore[no-untyped-def]
+    """Yield ``run_trial(spec)`` for every spec, in completion order, from Ray tasks."""
+    ray, started = _ray_init(address, jobs)
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=1)(run_trial)
+        pending = [remote.remote(s) for s in specs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=min(len(pending), 8), timeout=1.0)
+            yield from ray.get(done)
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def sweep(missions: list[Path], seeds: int, noise: list[float], occlusion: list[float], out: Path,
@@ -117,23 +141,32 @@ def sweep(missions: list[Path], seeds: int, noise: list[float], occlusion: list[
     out.mkdir(parents=True, exist_ok=True)
     log = out / "trials.jsonl"
     done: dict[str, dict[str, Any]] = {}
-    if log.exists():
-        for line in log.read_text().splitlines():
-            if line.strip():
+    text = log.read_text() if log.exists() else ""
+    if text and not text.endswith("\n"):
+        with log.open("a") as f:
+            f.write("\n")  # end a line cut short by a kill, so the next trial starts a line of its own
+    if text:
+        for line in text.splitlines():
+            try:
                 t = json.loads(line)
-                done[t["key"]] = t
+            except json.JSONDecodeError:  # blank, or cut short when a sweep was killed: run it again
+                continue
+            done[t["key"]] = t
     specs = [(str(p), s, n, o) for p, s, n, o in itertools.product(missions, range(seeds), noise, occlusion)]
     todo = [sp for sp in specs if trial_key(Path(sp[0]).stem, sp[1], sp[2], sp[3]) not in done]
-    with Progress(disable=not progress, transient=True) as bar, log.open("a") as f:
+    with Progress(disable=not progress, transient=True) as bar, log.open("a") as f, ExitStack() as stack:
         task = bar.add_task(f"sweep ({len(done)} done, {len(todo)} to run)", total=len(todo))
-        if ray_address:
-            results = _ray_map(ray_address, todo)
+        results: Iterable[dict[str, Any]]
+        if not todo:
+            results = []
+        elif ray_address:
+            results = _ray_map(ray_address, todo, jobs)
         elif jobs > 1:
-            pool = ProcessPoolExecutor(jobs)
+            pool = stack.enter_context(ProcessPoolExecutor(jobs))
             results = pool.map(run_trial, todo, chunksize=2)
         else:
             results = map(run_trial, todo)
-        for r in results:
+        for r in results:  # each finished trial is on disk before the next is awaited (resumable)
             f.write(json.dumps(r, sort_keys=True) + "\n")
             f.flush()
             done[r["key"]] = r
@@ -173,7 +206,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--occlusion", default="0", help="comma-separated occlusion levels in [0, 1]")
     ap.add_argument("--out", default="runs/sweep", help="folder for trials.jsonl, summary.csv, sweep.png")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="local worker processes")
-    ap.add_argument("--ray", metavar="ADDRESS", help="run the trials on this Ray cluster instead")
+    ap.add_argument("--ray", metavar="ADDRESS",
+                    help="run the trials on Ray instead: 'local' starts a local instance with --jobs CPUs; "
+                         "'auto' or an address joins a running cluster (extra agribot[ray])")
     ap.add_argument("--json", help="write the aggregates to this JSON file")
     args = ap.parse_args(argv)
     missions = [Path(p) for p in args.missions] or sorted(MISSIONS_DIR.glob("*.yaml"))

@@ -45,8 +45,7 @@ from typing import Protocol
 import numpy as np
 
 from agribot.navigation.localisation import PoseEstimate
-from agribot.perception.geometry import following_point
-from agribot.skeleton import LOWER_LIMB_JOINTS, NUM_JOINTS
+from agribot.skeleton import LOWER_LIMB_JOINTS
 
 LIMBS = np.asarray(LOWER_LIMB_JOINTS)
 #: Rows of the six-joint arrays that the following point uses, per method (hips; hips + knees).
@@ -104,8 +103,9 @@ class ConstantVelocityPredictor:
 
 def fusion_weight(confidence: np.ndarray, gain: float = 20.0, threshold: float = 0.65) -> np.ndarray:
     """Seed 001 Eq 2: ω = 1 / (1 + e^(-gain (c - threshold))). Shape preserved; NaN c -> 0."""
-    c = np.nan_to_num(np.asarray(confidence, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-    return 1.0 / (1.0 + np.exp(-gain * (np.clip(c, 0.0, 1.0) - threshold)))
+    c = np.asarray(confidence, dtype=float)
+    c = np.where(np.isfinite(c), c, 0.0)  # NaN and +-inf: no confidence (cheaper than nan_to_num)
+    return 1.0 / (1.0 + np.exp(-gain * (np.minimum(np.maximum(c, 0.0), 1.0) - threshold)))
 
 
 def fuse(observed: np.ndarray, confidence: np.ndarray, predicted: np.ndarray,
@@ -164,21 +164,35 @@ def _world_to_robot_xy(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
     return np.stack([c * dx + s * dy, -s * dx + c * dy], -1)
 
 
+def _mid(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Mean of two values or rows: bit for bit ``np.mean([a, b], axis=0)``, without its overhead."""
+    return (a + b) / 2.0
+
+
 def _wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
 def point_of(joints: np.ndarray, method: str, usable: np.ndarray | None = None) -> np.ndarray:
     """Following point (3,) of six fused lower-limb joints (6, 3) (seed 000 Eq 14 / seed 001),
-    from the joints flagged ``usable`` (6,) bool (default: all)."""
-    frame = np.full((NUM_JOINTS, 4), np.nan)
-    frame[:, 3] = 0.0
-    frame[LIMBS, :3] = joints
-    frame[LIMBS, 3] = 1.0 if usable is None else np.where(usable, 1.0, 0.0)
-    p = following_point(frame, method)
-    if p is None:  # unreachable for finite joints; kept so a NaN can never pass as a point
+    from the joints flagged ``usable`` (6,) bool (default: all).
+
+    The same figure as :func:`agribot.perception.geometry.following_point` on the full skeleton,
+    computed on the six rows directly (no 17-joint frame per call).
+    """
+    rows = POINT_ROWS.get(method)
+    if rows is None:
+        raise ValueError(f"unknown following point {method!r}; use 'hips' or 'hips_knees'")
+    j = joints[list(rows)]
+    ok = np.isfinite(j).all(axis=1)
+    if usable is not None:
+        ok &= np.asarray(usable, dtype=bool)[list(rows)]
+    if not ok.any():  # unreachable for finite joints; kept so a NaN can never pass as a point
         raise ValueError("fused joints are not finite")
-    return p
+    vis = j[ok]
+    if method == "hips":
+        return np.array([vis[:, 0].min(), vis[:, 1].mean(), vis[:, 2].mean()])
+    return vis.mean(axis=0)
 
 
 def impute_missing(joints: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -192,7 +206,7 @@ def impute_missing(joints: np.ndarray, known: np.ndarray) -> np.ndarray:
     for i in (0, 1):
         if not known[i]:
             out[i] = out[hips[0]]
-    hip_z = float(np.mean(out[[0, 1], 2]))
+    hip_z = float(_mid(out[0, 2], out[1, 2]))
     for i, frac in ((2, KNEE_FRACTION), (3, KNEE_FRACTION), (4, ANKLE_FRACTION), (5, ANKLE_FRACTION)):
         if not known[i]:
             out[i] = (out[i - 2, 0], out[i - 2, 1], frac * hip_z)  # below the joint above
@@ -245,8 +259,8 @@ class LowerLimbFuser:
             return None
         return sh
 
-    def _shoulder_yaw(self, skeleton: np.ndarray | None) -> float | None:
-        sh = self._seen_shoulders(skeleton)
+    def _shoulder_yaw(self, sh: np.ndarray | None) -> float | None:
+        """Yaw of the shoulder line from :meth:`_seen_shoulders`' result."""
         return None if sh is None else self._line_yaw(sh[0, :2], sh[1, :2])
 
     def _turn_to_shoulders(self, pred: np.ndarray, shoulder_yaw: float | None) -> np.ndarray:
@@ -258,7 +272,7 @@ class LowerLimbFuser:
         if abs(d) > self.config.max_yaw_fix:
             return pred
         c, s = math.cos(d), math.sin(d)
-        centre = pred[[0, 1], :2].mean(axis=0)
+        centre = _mid(pred[0, :2], pred[1, :2])
         out = pred.copy()
         rel = pred[:, :2] - centre
         out[:, 0] = centre[0] + c * rel[:, 0] - s * rel[:, 1]
@@ -272,16 +286,15 @@ class LowerLimbFuser:
         a = self.config.torso_smoothing
         self.yaw_offset = off if self.yaw_offset is None else _wrap(self.yaw_offset + a * _wrap(off - self.yaw_offset))
 
-    def _shoulders(self, skeleton: np.ndarray | None) -> np.ndarray | None:
-        """Robot-frame (x, y) mid-point of both shoulders when both are seen (ω >= 0.5)."""
-        sh = self._seen_shoulders(skeleton)
-        return None if sh is None else sh[:, :2].mean(axis=0)
+    def _shoulders(self, sh: np.ndarray | None) -> np.ndarray | None:
+        """Robot-frame (x, y) mid-point of both shoulders from :meth:`_seen_shoulders`' result."""
+        return None if sh is None else _mid(sh[0, :2], sh[1, :2])
 
     def _learn_torso(self, shoulders: np.ndarray | None, joints: np.ndarray, pose: PoseEstimate) -> None:
         if shoulders is None:
             return
         c, s = math.cos(pose.heading), math.sin(pose.heading)
-        d = shoulders - joints[[0, 1], :2].mean(axis=0)
+        d = shoulders - _mid(joints[0, :2], joints[1, :2])
         offset = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])  # rotate into the world frame
         a = self.config.torso_smoothing
         self.torso_offset = offset if self.torso_offset is None else (1 - a) * self.torso_offset + a * offset
@@ -310,9 +323,22 @@ class LowerLimbFuser:
         frame[:, 3] = weights
         self.history.append(frame)
 
-    def step(self, t: float, skeleton: np.ndarray | None, pose: PoseEstimate) -> FusedPose:
+    def prediction_input(self, t: float, pose: PoseEstimate) -> np.ndarray | None:
+        """The history (T, 6, 4) that :meth:`step` at ``t`` will predict from, in the robot frame
+        of ``pose``; None when that step will not predict (no history, or too long unstepped).
+        Lets a tracker predict every person in one batch and pass the result to :meth:`step`."""
+        if not self.history or t - self.last_t > self.config.max_bridge + 1e-9:
+            return None
+        return self._history_in_robot_frame(pose)
+
+    def step(self, t: float, skeleton: np.ndarray | None, pose: PoseEstimate,
+             predicted: np.ndarray | None = None) -> FusedPose:  # fmt: skip
         """Fuse this tick's observation (robot-frame (17, 4) skeleton, or None when the person
-        was not detected) with the prediction from the history; ``pose`` is the robot's pose."""
+        was not detected) with the prediction from the history; ``pose`` is the robot's pose.
+
+        ``predicted`` (T', 6, 3): the predictor's output for :meth:`prediction_input` at this
+        ``t`` and ``pose``, computed by the caller (batched over people); None: predict here.
+        """
         cfg = self.config
         if skeleton is not None:
             limbs = np.asarray(skeleton, dtype=float)[LIMBS]
@@ -335,19 +361,22 @@ class LowerLimbFuser:
             self._push(joints, w, pose)
             self.unobserved_for = 0.0
             self.unseen = np.where(known, 0.0, math.inf)
-            self._learn_torso(self._shoulders(skeleton), joints, pose)
+            self._learn_torso(self._shoulders(self._seen_shoulders(skeleton)), joints, pose)
             point = point_of(joints, cfg.following_point, known)
             return FusedPose(t, joints, w, None, point, None, 0.0, "observed")
-        pred = self.predictor.predict(self._history_in_robot_frame(pose))[0]
+        if predicted is None:
+            predicted = self.predictor.predict(self._history_in_robot_frame(pose))
+        pred = predicted[0]
         if not np.isfinite(pred).all():
             self.reset()
             return FusedPose(t, nan6, np.zeros(6), None, None, None, math.inf, "lost")
         pred_point = point_of(pred, cfg.following_point)
         w_obs = np.where(np.isfinite(obs).all(axis=1), fusion_weight(conf, cfg.gain, cfg.threshold), 0.0)
-        shoulders = self._shoulders(skeleton) if cfg.torso_anchor else None
+        seen_shoulders = self._seen_shoulders(skeleton) if cfg.torso_anchor or cfg.yaw_align else None
+        shoulders = self._shoulders(seen_shoulders) if cfg.torso_anchor else None
         torso_pelvis = self._torso_pelvis(shoulders, pose)
         legs_seen = w_obs[self._rows].sum() >= cfg.min_support
-        shoulder_yaw = self._shoulder_yaw(skeleton) if cfg.yaw_align else None
+        shoulder_yaw = self._shoulder_yaw(seen_shoulders) if cfg.yaw_align else None
         hips_seen = bool((w_obs[[0, 1]] >= 0.5).all())
         if not hips_seen:
             pred = self._turn_to_shoulders(pred, shoulder_yaw)
@@ -357,9 +386,9 @@ class LowerLimbFuser:
             pred = align_prediction(pred, obs, np.where(hips, w_obs, 0.0), cfg.align_support)
         elif torso_pelvis is not None and not legs_seen:
             pred = pred.copy()
-            pred[:, :2] += torso_pelvis - pred[[0, 1], :2].mean(axis=0)
+            pred[:, :2] += torso_pelvis - _mid(pred[0, :2], pred[1, :2])
         joints, w = fuse(obs, conf, pred, cfg.gain, cfg.threshold)
-        drift = np.hypot(*(joints[[0, 1], :2].mean(axis=0) - torso_pelvis)) if torso_pelvis is not None else 0.0
+        drift = np.hypot(*(_mid(joints[0, :2], joints[1, :2]) - torso_pelvis)) if torso_pelvis is not None else 0.0
         if not legs_seen and drift > cfg.torso_gate:
             self.reset()  # the legs (seen or predicted) are not where the person's shoulders are
             return FusedPose(t, nan6, w, pred, None, pred_point, math.inf, "lost")

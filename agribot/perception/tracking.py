@@ -166,10 +166,11 @@ class PersonTracker:
                 tr.kf.x[[1, 3]] = 0.0  # unobserved people are assumed to have stopped
             tr.kf.predict()
         matched = self._associate(t, observations)
+        predicted = self._predict_legs(t, pose)
         seen: set[int] = set()
         for j, ob in enumerate(observations):
             tid = matched.get(j)
-            point = self._measured_point(ob, tid, t, pose)
+            point = self._measured_point(ob, tid, t, pose, predicted.get(tid) if tid is not None else None)
             if tid is None:
                 tid = self._next_id
                 self._next_id += 1
@@ -202,7 +203,7 @@ class PersonTracker:
         if self.fuser_factory is not None and pose is not None:
             for tid, tr in self.tracks.items():  # undetected this tick: predicted legs only
                 if tid not in seen and tr.fuser is not None:
-                    tr.fused = tr.fuser.step(t, None, pose)
+                    tr.fused = tr.fuser.step(t, None, pose, predicted.get(tid))
                     if tr.fused.point is not None:
                         self._correct(tr, robot_to_world(tr.fused.point, pose), t)
         dropped = []
@@ -264,15 +265,35 @@ class PersonTracker:
                     matched[free_obs[c]] = free[r]
         return matched
 
-    def _measured_point(self, ob: Observation, tid: int | None, t: float,
-                        pose: PoseEstimate | None) -> np.ndarray | None:  # fmt: skip
+    def _predict_legs(self, t: float, pose: PoseEstimate | None) -> dict[int, np.ndarray]:
+        """Track id -> this tick's lower-limb prediction (T', 6, 3), every track in one batch.
+
+        Only for a predictor with ``predict_batch`` (the STS-GCN) and more than one track to
+        predict; otherwise empty and each fuser predicts for itself in ``step``.
+        """
+        if self.fuser_factory is None or pose is None:
+            return {}
+        inputs = {tid: h for tid, tr in self.tracks.items()
+                  if tr.fuser is not None and (h := tr.fuser.prediction_input(t, pose)) is not None}  # fmt: skip
+        if len(inputs) < 2:
+            return {}
+        predictor = next(iter(self.tracks.values())).fuser.predictor  # type: ignore[union-attr]
+        batch = getattr(predictor, "predict_batch", None)
+        if batch is None:
+            return {}
+        out = batch(np.stack(list(inputs.values())))
+        return dict(zip(inputs, out, strict=True))
+
+    def _measured_point(self, ob: Observation, tid: int | None, t: float, pose: PoseEstimate | None,
+                        predicted: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
         """World (x, y) of this observation's following point for an existing track ``tid``:
-        the fused point when fusion is on, else the observed one; None when there is none."""
+        the fused point when fusion is on, else the observed one; None when there is none.
+        ``predicted``: the track's batched lower-limb prediction for this tick, if made."""
         if tid is None:
             return None
         tr = self.tracks[tid]
         if tr.fuser is not None and pose is not None:
-            tr.fused = tr.fuser.step(t, ob.skeleton, pose)
+            tr.fused = tr.fuser.step(t, ob.skeleton, pose, predicted)
             return None if tr.fused.point is None else robot_to_world(tr.fused.point, pose)
         if ob.point is None or not np.isfinite(ob.point).all():
             return None

@@ -5,6 +5,10 @@ of robot-frame skeleton frames; every update samples the last ``window`` frames 
 (the rate the model was trained at, whatever rate ``update`` is called at), normalises them
 (``models/activity/features.py``) and runs the network. Labels are the model's classes:
 ``ACTIVITY_LABELS`` plus "standing" and "walking" (both far in Eq 15).
+
+The forward pass runs through onnxruntime on one thread when it is installed and matches
+torch (``agribot.onnxrt``; measured faster by ``agribot bench``), else through torch in
+inference mode; ``backend`` says which.
 """
 
 from __future__ import annotations
@@ -32,24 +36,41 @@ class NeuralActivityRecogniser:
     ``classes`` names the model's outputs in order; ``window`` is its input length in frames.
     """
 
-    def __init__(self, model: torch.nn.Module, classes: tuple[str, ...], window: int) -> None:
+    def __init__(self, model: torch.nn.Module, classes: tuple[str, ...], window: int,
+                 backend: str = "auto", cache_key: object = None) -> None:  # fmt: skip
+        from agribot.onnxrt import onnx_forward
         from models.activity.features import normalise_windows
 
+        if backend not in ("auto", "torch", "onnxruntime"):
+            raise ValueError(f"activity backend must be auto, torch or onnxruntime, got {backend!r}")
         self.model = model.eval()
         self.classes = classes
         self.window = window
         self._normalise = normalise_windows
         self._tracks: dict[int, deque[tuple[float, np.ndarray]]] = {}
+        in_channels = getattr(getattr(model, "config", None), "in_channels", 4)
+        self._onnx = None if backend == "torch" else onnx_forward(self.model, (1, in_channels, window, 17), cache_key)
+        if backend == "onnxruntime" and self._onnx is None:
+            raise RuntimeError("onnxruntime is not installed or does not match torch for this network")
+        self.backend = "torch" if self._onnx is None else "onnxruntime"
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        """Logits of normalised windows. Shape: (1, 4, W, 17) float32 -> (1, classes)."""
+        if self._onnx is not None:
+            return self._onnx(x)
+        with torch.inference_mode():
+            return self.model(torch.from_numpy(x)).numpy()
 
     @classmethod
     def from_file(cls, path: Path | str) -> NeuralActivityRecogniser:
         """Load a checkpoint; a missing, corrupt or class-mismatched file raises
         ``models.activity.checkpoint.WeightsError`` naming the file."""
+        from agribot.onnxrt import file_key
         from models.activity.checkpoint import load_checkpoint
         from models.activity.synth import CLASSES
 
         model, _ = load_checkpoint(path, CLASSES)
-        return cls(model, CLASSES, model.config.window)
+        return cls(model, CLASSES, model.config.window, cache_key=file_key(path))
 
     def _window(self, history: deque[tuple[float, np.ndarray]], t: float) -> np.ndarray:
         """The last ``window`` frames at 10 Hz ending at ``t``. Shape: (W, 17, 4)."""
@@ -59,7 +80,6 @@ class NeuralActivityRecogniser:
         idx = np.clip(idx, 0, len(history) - 1)  # before the first frame: repeat it
         return np.stack([history[i][1] for i in idx])
 
-    @torch.no_grad()
     def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate | None:
         """Add person ``track_id``'s robot-frame frame (17, 4) at time ``t`` [s]; estimate.
 
@@ -82,8 +102,9 @@ class NeuralActivityRecogniser:
             history.popleft()
         if len(history) < MIN_FRAMES:
             return None
-        x = torch.from_numpy(self._normalise(self._window(history, t)[None]))
-        probs = torch.softmax(self.model(x), dim=1)[0]
+        logits = self.forward(self._normalise(self._window(history, t)[None]))[0].astype(np.float64)
+        e = np.exp(logits - logits.max())
+        probs = e / e.sum()
         k = int(probs.argmax())
         return Estimate(self.classes[k], float(probs[k]), t)
 

@@ -3,7 +3,8 @@
 Stages: the STS-GCN forward alone, and a whole ``LowerLimbFuser.step`` (history to the robot
 frame, prediction, Eq 1-2 fusion, following point, ring-buffer push), the per-person cost the
 tracker pays every 10 Hz tick. Target: at most 2 ms per tick per person; seed 001 reports
-29-33 ms for prediction and 0.1 ms for merging per frame (RTX 4090 desktop).
+29-33 ms for prediction and 0.1 ms for merging per frame (RTX 4090 desktop). The forward's
+FLOPs are counted from the NumPy network's matmuls (:func:`forward_flops`) for its GFLOP/s.
 """
 
 from __future__ import annotations
@@ -15,17 +16,25 @@ import torch
 
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import FusionConfig, LowerLimbFuser
+from agribot.timing import percentiles_ms
 from models.tracking.predictor import DEFAULT_WEIGHTS, STSGCNPredictor
-from models.tracking.stsgcn import normalise
+from models.tracking.stsgcn import NumpySTSGCN, normalise
 from models.tracking.synth import perceive, simulate_walk
 
 TARGET_MS = 2.0
 SEED_MS = 31.1  # seed 001: 29-33 ms prediction + 0.1 ms merging per frame
 
 
-def _pct(samples: list[float]) -> tuple[float, float]:
-    a = np.asarray(samples) * 1e3
-    return float(np.percentile(a, 50)), float(np.percentile(a, 99))
+def forward_flops(net: NumpySTSGCN) -> int:
+    """FLOPs (multiply + add = 2) of one single-person forward of the NumPy STS-GCN."""
+    t, q = net.config.frames_in, net.config.frames_out
+    tv = t * 6
+    flops = 2 * 3 * t * q * 6  # kinematic path, per joint T -> T'
+    for m_t, w, _, _, _ in net.layers:
+        c_out, c_in = w.shape
+        flops += 2 * c_in * tv * m_t.shape[1] + 2 * c_out * c_in * tv
+    flops += 2 * 3 * 6 * (t * net.h1w.shape[1] + net.h2w.shape[0] * net.h2w.shape[1])  # temporal head
+    return flops
 
 
 def measure(repeats: int = 600, weights: str | None = None) -> list[dict]:
@@ -50,10 +59,12 @@ def measure(repeats: int = 600, weights: str | None = None) -> list[dict]:
                 t0 = time.perf_counter()
                 predictor.net(x)
                 forwards.append(time.perf_counter() - t0)
-        s50, s99 = _pct(steps[20:])
-        f50, f99 = _pct(forwards[20:])
+        s50, s99 = percentiles_ms(steps[20:])
+        f50, f99 = percentiles_ms(forwards[20:])
+        gflop = forward_flops(predictor.net) / 1e9
         return [
-            {"stage": "tracking STS-GCN forward (NumPy, 1 person, 1 core)", "p50_ms": f50, "p99_ms": f99},
+            {"stage": f"tracking STS-GCN forward (NumPy float64, {gflop * 1e3:.2f} MFLOP, 1 person, 1 core)",
+             "p50_ms": f50, "p99_ms": f99, "gflop": gflop, "gflops": gflop / (f50 / 1e3)},
             {"stage": "tracking prediction + fusion per person per tick (1 core)", "p50_ms": s50, "p99_ms": s99,
              "target_ms": TARGET_MS, "seed_ms": SEED_MS},
         ]  # fmt: skip

@@ -67,3 +67,8 @@ class STSGCNPredictor:
         x, anchor = normalise(history)
         return denormalise(self.net(x), anchor)
 
+    def predict_batch(self, histories: np.ndarray) -> np.ndarray:
+        """Several people at once: (N, T, 6, 4) -> (N, T', 6, 3); row i equals ``predict(histories[i])``."""
+        x, anchor = normalise(histories)
+        return denormalise(self.net(x), anchor)
+

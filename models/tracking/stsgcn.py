@@ -172,17 +172,26 @@ class NumpySTSGCN:
             self.kin = kin
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """One normalised input (4, T, V) -> output (3, T', V)."""
-        c, t, v = x.shape
-        kin = np.einsum("ctv,vqt->cqv", x[:3], self.kin)
-        y = x.reshape(c, t * v)
+        """One normalised input (4, T, V) -> output (3, T', V); or a batch (N, 4, T, V) -> (N, 3, T', V)
+        (one matmul per layer for all N people, each row as if alone)."""
+        if x.ndim == 4:
+            return np.stack([self._kinematic(xi) for xi in x]) + self._graph(x)
+        return self._kinematic(x) + self._graph(x[None])[0]
+
+    def _kinematic(self, x: np.ndarray) -> np.ndarray:
+        """Kinematic path of one input (4, T, V) -> (3, T', V)."""
+        return np.einsum("ctv,vqt->cqv", x[:3], self.kin)
+
+    def _graph(self, x: np.ndarray) -> np.ndarray:
+        """Graph branch and temporal head of a batch (N, 4, T, V) -> (N, 3, T', V)."""
+        n, c, t, v = x.shape
+        y = x.reshape(n, c, t * v)
         for m_t, w, b, slope, residual in self.layers:
             z = w @ (y @ m_t) + b[:, None]
             if slope is not None:
                 z = np.where(z >= 0.0, z, slope * z)
             y = z + y if residual else z
-        y = y.reshape(3, t, v).transpose(0, 2, 1)  # (3, V, T)
+        y = y.reshape(n, 3, t, v).transpose(0, 1, 3, 2)  # (N, 3, V, T)
         h = y @ self.h1w + self.h1b
         h = np.where(h >= 0.0, h, self.h_slope * h)
-        out = (h @ self.h2w + self.h2b).transpose(0, 2, 1)  # (3, T', V)
-        return kin + out
+        return (h @ self.h2w + self.h2b).transpose(0, 1, 3, 2)  # (N, 3, T', V)
