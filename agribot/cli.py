@@ -47,11 +47,19 @@ def _run(args: argparse.Namespace) -> int:
     from agribot.report.output import write_json, write_jsonl
     from agribot.runtime import MissionRunner, RunFailedError
 
+    if args.mission is None and not args.source:
+        errors.print("[bold red]error:[/] agribot run needs a MISSION file, --source PATH, or both")
+        return 2
     try:
-        mission = load_mission(args.mission)
+        mission = load_mission(args.mission) if args.mission else None
     except MissionError as exc:
         errors.print(f"[bold red]error:[/] {exc}")
         return 2
+    if args.source or (mission is not None and mission.source is not None):  # a recording: agribot/replay
+        from agribot.replay.cli import run_source
+
+        return run_source(args, mission, Path(args.mission) if args.mission else None)
+    assert mission is not None
     if args.duration is not None:
         mission = mission.model_copy(update={"duration": args.duration})
     if args.seed is not None:
@@ -179,13 +187,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="agribot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     p_run = sub.add_parser("run", help="run a YAML mission in the simulator")
-    p_run.add_argument("mission")
+    p_run.add_argument("mission", nargs="?", help="mission YAML (optional with --source)")
     p_run.add_argument("--out", help="output folder (default runs/<mission>)")
     p_run.add_argument("--json", help="also write the metrics to this JSON file")
     p_run.add_argument("--duration", type=float, help="override the mission duration [s]")
     p_run.add_argument("--seed", type=int, help="override the mission seed")
     p_run.add_argument("--no-report", action="store_true", help="skip report.png")
     p_run.add_argument("--quiet", action="store_true", help="no progress bar or live mode log")
+    p_run.add_argument("--source", help="run on a recording: video, camera:N, realsense, .bag/.db3, ROS 2 bag folder")
+    p_run.add_argument("--pose", help="pose backend for --source (default mediapipe)")
+    p_run.add_argument("--pose-model", help="model file of the pose backend (yolo-onnx)")
+    p_run.add_argument("--frames", help="folder for annotated PNG frames (default <out>/frames)")
+    p_run.add_argument("--every", type=int, help="keep every N-th processed frame as a PNG (default 10)")
+    p_run.add_argument("--max-frames", type=int, help="process at most this many frames of the source")
+    p_run.add_argument("--no-video", action="store_true", help="with --source: no annotated.mp4")
     p_tree = sub.add_parser("tree", help="print the behaviour tree")
     p_tree.add_argument("--dot", help="also write it as Graphviz dot to this file")
     p_bench = sub.add_parser("bench", help="time the pipeline and print the performance table")

@@ -274,7 +274,7 @@ def _choice(v: Any) -> Any:
 
 
 class Recognisers(Strict):
-    gesture: RecogniserChoice = RecogniserChoice()
+    gesture: RecogniserChoice = RecogniserChoice(family="neural")  # the shipped LSTM (seed 002)
     activity: RecogniserChoice = RecogniserChoice(family="neural")  # the shipped ST-GCN (seed 000)
 
     @field_validator("gesture", "activity", mode="before")
@@ -351,6 +351,19 @@ class Navigation(Strict):
     blocked_timeout: Pos_ = 15.0  # no progress this long [s] -> unreachable: halt, wait for the worker
     replan_period: Pos_ = 1.0  # at most one replan per this many seconds while blocked [s]
     give_way: NonNeg = 2.0  # wait this long [s] for a person on the path before planning round them
+
+
+class Source(Strict):
+    """A recording or camera to run the stack on instead of the simulator (``agribot run``;
+    README "Running on a recording"). ``duration`` then caps the recording time used."""
+
+    path: Annotated[str, Field(min_length=1)]  # video, camera:N, realsense, .bag/.db3, ROS 2 bag folder
+    pose: str = "mediapipe"  # pose backend (agribot.pose)
+    pose_model: str | None = None  # model file for backends that need one (yolo-onnx)
+    color_topic: str | None = None  # ROS 2 bags: default /camera/color/image_raw
+    depth_topic: str | None = None  # default /camera/aligned_depth_to_color/image_raw
+    camera_info_topic: str | None = None  # default /camera/color/camera_info
+    body_height: Annotated[float, Field(ge=1.0, le=2.2)] = 1.7  # [m] assumed for distance without depth
 
 
 # --------------------------------------------------------------------------- expectations
@@ -445,6 +458,7 @@ class Mission(Strict):
     safety: Safety = Safety()
     following: Following = Following()
     navigation: Navigation = Navigation()
+    source: Source | None = None  # run on a recording instead of the simulator
     expect: list[Expectation] = []
 
     @model_validator(mode="after")
@@ -462,6 +476,12 @@ class Mission(Strict):
                 raise ValueError(f"expect: locked {exp.locked!r} is not a worker id")
             if isinstance(exp, ExpectFollowedOnly) and exp.followed_only not in ids:
                 raise ValueError(f"expect: followed_only {exp.followed_only!r} is not a worker id")
+        if self.source is not None:  # a recording has no ground truth for the oracle or the script
+            for kind in ("gesture", "activity"):
+                family = getattr(self.recognisers, kind).family
+                if kind in self.recognisers.model_fields_set and family != "neural":
+                    raise ValueError(f"recognisers.{kind}: {family!r} needs the simulator's ground truth; "
+                                     f"a mission with a source can only use 'neural'")
         return self
 
     @field_validator("gestures")

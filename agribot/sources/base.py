@@ -1,0 +1,83 @@
+"""The frame-source contract: timed colour images, optionally with aligned depth.
+
+A :class:`FrameSource` yields :class:`Frame` s in time order. Colour is BGR uint8 (H, W, 3)
+as OpenCV uses it; depth, where the source has it, is float32 (H, W) in metres, aligned to
+the colour image pixel for pixel (0 or NaN: no return). Intrinsics are the colour camera's
+pinhole parameters in pixels (seed 000 Eq 12 uses them to deproject).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from agribot.mission import Camera
+
+#: Horizontal field of view assumed for plain video without a camera block [deg]: a
+#: typical webcam or phone main camera (60-70 deg); the intrinsics follow from the width.
+DEFAULT_HFOV_DEG = 65.0
+
+
+class SourceError(RuntimeError):
+    """A source that cannot be opened or read; the message names the file or device."""
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of the colour image: focal lengths and principal point [px], size [px]."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    @classmethod
+    def from_fov(cls, width: int, height: int, hfov_deg: float = DEFAULT_HFOV_DEG) -> Intrinsics:
+        """Square pixels, centred principal point, fx = (W / 2) / tan(hfov / 2)."""
+        f = (width / 2.0) / math.tan(math.radians(hfov_deg) / 2.0)
+        return cls(f, f, width / 2.0, height / 2.0, int(width), int(height))
+
+    @classmethod
+    def of_camera(cls, cam: Camera) -> Intrinsics:
+        """The intrinsics of a mission's ``camera:`` block."""
+        return cls(cam.fx, cam.fy, cam.cx, cam.cy, int(cam.size[0]), int(cam.size[1]))
+
+    def scaled_to(self, width: int, height: int) -> Intrinsics:
+        """The same camera at another image size (a resized stream)."""
+        sx, sy = width / self.width, height / self.height
+        return Intrinsics(self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, int(width), int(height))
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One image of a recording or live stream.
+
+    ``t`` [s] since the source's first frame; ``index`` counts frames read from the source
+    (0-based); ``color`` (H, W, 3) uint8 BGR; ``depth`` (H, W) float32 [m] aligned to colour
+    or None; ``intrinsics`` of ``color`` (None: the source does not know them).
+    """
+
+    t: float
+    index: int
+    color: np.ndarray
+    depth: np.ndarray | None = None
+    intrinsics: Intrinsics | None = None
+
+
+@runtime_checkable
+class FrameSource(Protocol):
+    """Iterate frames in time order; ``close`` releases the file or device."""
+
+    name: str  # what was opened (a path, ``camera:0``, ``realsense``)
+    fps: float | None  # nominal frame rate [1/s], None if unknown
+    has_depth: bool
+
+    def __iter__(self) -> Iterator[Frame]: ...
+
+    def close(self) -> None: ...
