@@ -71,8 +71,23 @@ def metrics(mission: Mission, log: ReplayLog, source: str, backend: str) -> dict
     }  # fmt: skip
 
 
+def track_distances(log: ReplayLog) -> dict[int, tuple[list[float], list[float]]]:
+    """Per track id, the tick times [s] and distances [m] at which it was seen (from the tick events)."""
+    out: dict[int, tuple[list[float], list[float]]] = {}
+    for e in log.events:
+        if e["type"] != "tick":
+            continue
+        for p in e["people"]:
+            if p["track"] is not None and p["distance_m"] is not None:
+                tt, dd = out.setdefault(p["track"], ([], []))
+                tt.append(e["t"])
+                dd.append(p["distance_m"])
+    return out
+
+
 def render(log: ReplayLog, path: Path, title: str) -> None:
-    """report.png: mode timeline, distance to the locked worker (estimated: dashed), v and ω."""
+    """report.png: mode timeline; distance to everyone tracked (grey) and to the locked worker
+    (estimated depth: dashed); the v and ω the robot would have been sent."""
     t = np.asarray(log.t)
     fig, (ax_m, ax_d, ax_v) = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True,
                                            gridspec_kw={"height_ratios": [1, 2, 2]})  # fmt: skip
@@ -85,11 +100,13 @@ def render(log: ReplayLog, path: Path, title: str) -> None:
     ax_m.set_yticks([])
     ax_m.legend(loc="upper right", ncol=4, fontsize=8)
     ax_m.set_title(title)
+    for k, (tt, dd) in enumerate(track_distances(log).values()):
+        ax_d.plot(tt, dd, ".", ms=3, color="0.6", label=None if k else "everyone tracked")
     d = np.asarray(log.distance)
     est = np.asarray(log.estimated, bool)
-    ax_d.plot(t, np.where(~est, d, np.nan), "-", color="tab:blue", label="measured depth")
-    ax_d.plot(t, np.where(est, d, np.nan), "--", color="tab:orange", label="estimated (no depth)")
-    ax_d.set_ylabel("locked worker [m]")
+    ax_d.plot(t, np.where(~est, d, np.nan), "-", color="tab:blue", label="locked worker, measured depth")
+    ax_d.plot(t, np.where(est, d, np.nan), "--", color="tab:orange", label="locked worker, estimated (no depth)")
+    ax_d.set_ylabel("distance [m]")
     ax_d.legend(loc="upper right", fontsize=8)
     ax_d.grid(alpha=0.3)
     ax_v.plot(t, log.v, label="v [m/s]")

@@ -42,6 +42,7 @@ from agribot.runtime import ACTIVITY_HOLD, ANCHOR_CONFIDENCE, SAFETY_MEMORY, SEE
 from agribot.sim.activities import NEAR_ACTIVITIES
 from agribot.sim.world import Occluders
 from agribot.sources.base import Frame, FrameSource, Intrinsics
+from behaviours.facing import Facing
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
@@ -159,7 +160,9 @@ class ReplayRunner:
         planner = GridPlanner.from_mission(m)
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following, safety=m.safety,
                                            navigation=m.navigation, planner=planner,
-                                           clearance=planner.clearance, robot_width=m.robot.width))  # fmt: skip
+                                           clearance=planner.clearance, robot_width=m.robot.width,
+                                           facing=Facing.for_camera(m.robot.camera.fx, m.robot.camera.cx,
+                                                                     m.robot.camera.size[0])))  # fmt: skip
         self.writer, self.reader = snapshot_writer(), tree_reader()
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
