@@ -2,9 +2,15 @@
 
 ``random_mission(seed)`` builds a valid mission from one integer: 1-3 workers whose scripts
 mix walks, harvesting and gestures by the locked worker and by others at random times,
-pixel/depth noise, joint dropouts, foliage occlusion, oracle recognisers with flicker and
-false positives, camera stalls and tick-time jitter. The safety monitor
-(:mod:`agribot.control.monitor`) checks every tick; a run that raises counts as ``crash``.
+pixel/depth noise, joint dropouts, foliage occlusion, camera stalls and tick-time jitter.
+Gestures go through the shipped neural LSTM (``gesture="neural"``, the default: its own
+misses and false commands are the noise) or an oracle with a delay, flicker and false
+positives (``"oracle"``); activity is always an oracle with delay and flicker. With neural
+gestures the workers' positions are mapped into the recogniser's working range (1.5-6 m
+ahead, +-2 m to the side; :func:`_bring_near`); otherwise the mission drawn for a seed is the
+same either way, and with ``"oracle"`` it is the one drawn before the option existed. The safety
+monitor (:mod:`agribot.control.monitor`) checks every tick; a run that raises counts as
+``crash``.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ import argparse
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +36,7 @@ from agribot.report.output import write_json
 
 ORIGIN = (39.3621, 22.9420)
 SIZE = (30.0, 16.0)
+GESTURE_FAMILIES = ("neural", "oracle")
 
 
 def _point(rng: np.random.Generator, lo_x: float = 3.0) -> list[float]:
@@ -64,8 +72,15 @@ def _script(rng: np.random.Generator, duration: float) -> list[dict[str, Any]]:
     return steps
 
 
-def random_mission(seed: int) -> Mission:
-    """A valid random mission, the same for the same ``seed``."""
+def _gesture_choice(gesture: str, oracle: dict[str, Any]) -> dict[str, Any]:
+    """The mission's gesture recogniser: ``oracle`` as drawn, or the shipped neural LSTM."""
+    return oracle if gesture == "oracle" else {"family": "neural"}
+
+
+def random_mission(seed: int, gesture: str = "neural") -> Mission:
+    """A valid random mission, the same for the same ``seed`` (and ``gesture`` family)."""
+    if gesture not in GESTURE_FAMILIES:
+        raise ValueError(f"gesture recogniser must be one of {GESTURE_FAMILIES}, not {gesture!r}")
     rng = np.random.default_rng([seed, 0xF022])
     duration = float(rng.uniform(25.0, 50.0))
     rows = []
@@ -95,31 +110,63 @@ def random_mission(seed: int) -> Mission:
                        "joint_dropout": float(rng.uniform(0.0, 0.15)), "stall_rate": float(rng.uniform(0.0, 0.03)),
                        "following_point": "hips" if rng.random() < 0.5 else "hips_knees"},
         "recognisers": {
-            "gesture": {"family": "oracle", "delay": float(rng.uniform(0.1, 0.8)),
-                        "flicker": float(rng.uniform(0.0, 0.05)), "confusion": confusion},
+            # the oracle's numbers are drawn for both families, so the rest of the mission stays the same
+            "gesture": _gesture_choice(gesture, {"family": "oracle", "delay": float(rng.uniform(0.1, 0.8)),
+                                                 "flicker": float(rng.uniform(0.0, 0.05)), "confusion": confusion}),
             "activity": {"family": "oracle", "delay": float(rng.uniform(0.1, 0.8)),
                          "flicker": float(rng.uniform(0.0, 0.05))},
         },
     }  # fmt: skip
+    if gesture == "neural":
+        _bring_near(data)
     return Mission.model_validate(data)
 
 
-def run_one(seed: int) -> dict[str, Any]:
+NEAR_AHEAD = (1.5, 6.0)  # [m] ahead of the robot: the gesture LSTM's working range (model card: 1.2-4.5 m)
+NEAR_SIDE = 2.0  # [m] either side of the robot's line
+
+
+def _bring_near(data: dict[str, Any]) -> None:
+    """Move every worker's start and walk targets into the neural recogniser's range, in place.
+
+    The drawn field positions (x in [3, 28], y in [2.5, 13.5] m) are mapped linearly onto
+    ``NEAR_AHEAD`` metres ahead of the robot and ``NEAR_SIDE`` metres either side of it; no
+    random number is drawn, so everything else stays as drawn for the seed. Far workers would
+    otherwise almost never have a gesture recognised (50 seeds: 0 commands accepted).
+    """
+    rx, ry = data["robot"]["pose"][0], data["robot"]["pose"][1]
+    lo, hi = NEAR_AHEAD
+
+    def near(pt: list[float]) -> list[float]:
+        u = (pt[0] - 3.0) / (SIZE[0] - 5.0)
+        v = (pt[1] - SIZE[1] / 2.0) / (SIZE[1] / 2.0 - 2.5)
+        return [rx + lo + u * (hi - lo), min(max(ry + v * NEAR_SIDE, 1.0), SIZE[1] - 1.0)]
+
+    for w in data["workers"]:
+        w["pose"] = [*near(w["pose"][:2]), w["pose"][2]]
+        for step in w["script"]:
+            if "walk_to" in step:
+                step["walk_to"] = near(step["walk_to"])
+
+
+def run_one(seed: int, gesture: str = "neural") -> dict[str, Any]:
     """Run fuzz mission ``seed``; returns its violation counts (and ``crash`` if it raised)."""
     from agribot.runtime import MissionRunner, RunFailedError
 
-    runner = MissionRunner(random_mission(seed))
+    runner = MissionRunner(random_mission(seed, gesture))
     try:
         runner.run()
         crashed = None
     except RunFailedError as exc:
         crashed = str(exc)
+    accepted = sum(e["type"] == "command_accepted" for e in runner.recorder.events)
     return {"seed": seed, "violations": dict(runner.monitor.counts), "crash": crashed,
-            "sim_s": runner.sim.t}  # fmt: skip
+            "sim_s": runner.sim.t, "commands_accepted": accepted}  # fmt: skip
 
 
-def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True) -> dict[str, Any]:
+def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = "neural") -> dict[str, Any]:
     """Run many fuzz missions; aggregate violations per invariant (ticks and missions)."""
+    one = partial(run_one, gesture=gesture)
     ticks: Counter[str] = Counter()
     missions: Counter[str] = Counter()
     crashes: list[dict[str, Any]] = []
@@ -129,16 +176,17 @@ def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True) -> dict[str, An
         task = bar.add_task("fuzzing", total=len(seeds))
         if jobs > 1:
             with ProcessPoolExecutor(jobs) as pool:
-                results = list(_progress(pool.map(run_one, seeds, chunksize=4), bar, task))
+                results = list(_progress(pool.map(one, seeds, chunksize=4), bar, task))
         else:
-            results = list(_progress(map(run_one, seeds), bar, task))
+            results = list(_progress(map(one, seeds), bar, task))
     for r in results:
         sim += r["sim_s"]
         ticks.update(r["violations"])
         missions.update(k for k, v in r["violations"].items() if v)
         if r["crash"]:
             crashes.append({"seed": r["seed"], "error": r["crash"]})
-    return {"missions": len(seeds), "simulated_s": sim, "wall_s": time.perf_counter() - t0,
+    return {"missions": len(seeds), "gesture": gesture, "simulated_s": sim, "wall_s": time.perf_counter() - t0,
+            "commands_accepted": sum(r["commands_accepted"] for r in results),
             "violation_ticks": {k: ticks.get(k, 0) for k in INVARIANTS},
             "violating_missions": {k: missions.get(k, 0) for k in INVARIANTS},
             "crashes": crashes,
@@ -157,10 +205,14 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--n", type=int, default=1000, help="number of missions")
     ap.add_argument("--start", type=int, default=0, help="first seed")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--gesture", choices=GESTURE_FAMILIES, default="neural",
+                    help="gesture recogniser: the shipped LSTM (default) or the faster oracle")
     ap.add_argument("--json", help="write the figures to this JSON file")
     args = ap.parse_args(argv)
-    res = fuzz(list(range(args.start, args.start + args.n)), args.jobs)
-    table = Table(title=f"fuzzed missions: {res['missions']} ({res['simulated_s'] / 60:.0f} simulated minutes)")
+    res = fuzz(list(range(args.start, args.start + args.n)), args.jobs, gesture=args.gesture)
+    table = Table(title=f"fuzzed missions: {res['missions']} ({res['simulated_s'] / 60:.0f} simulated minutes, "
+                        f"{res['gesture']} gestures, {res['commands_accepted']} commands accepted, "
+                        f"{res['wall_s']:.0f} s)")
     table.add_column("invariant")
     table.add_column("missions violating", justify="right")
     table.add_column("ticks violating", justify="right")

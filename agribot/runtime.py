@@ -37,6 +37,7 @@ from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogn
 from agribot.report.recorder import Recorder
 from agribot.sim.activities import NEAR_ACTIVITIES
 from agribot.sim.simulator import SensorFrame, Simulator
+from behaviours.facing import Facing
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
@@ -111,7 +112,9 @@ class MissionRunner:
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
                                            safety=m.safety, navigation=m.navigation, planner=self.planner,
-                                           clearance=self.planner.clearance, robot_width=m.robot.width))  # fmt: skip
+                                           clearance=self.planner.clearance, robot_width=m.robot.width,
+                                           facing=Facing.for_camera(m.robot.camera.fx, m.robot.camera.cx,
+                                                                     m.robot.camera.size[0])))  # fmt: skip
         self.writer = snapshot_writer()
         self.reader = tree_reader()
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
@@ -225,6 +228,19 @@ class MissionRunner:
                 radial = ((c * vx + s_ * vy) * x + (-s_ * vx + c * vy) * y) / rng_
                 people.append(Person(tr.id, float(x), float(y), self.tracker.target_ok(tr.id, t),
                                      float(radial)))  # fmt: skip
+        # People seen a little while ago still count for safety where they were last tracked:
+        # a camera-only robot must not forget someone who stepped out of its view.
+        seen = {p.track_id for p in people}
+        nearby: list[tuple[float, float]] = []
+        for tr in self.tracker.confirmed():
+            if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
+                x, y = world_to_robot(tr.position, pose)
+                nearby.append((float(x), float(y)))
+        known = [(p.x, p.y) for p in people] + nearby
+        for x, y in frame.proximity:  # the 360-degree safety ring: anyone beside or behind the robot
+            if all(math.hypot(x - kx, y - ky) > 0.5 for kx, ky in known):
+                nearby.append((x, y))
+                known.append((x, y))
         reset = bool(self._resets) and t + 1e-9 >= self._resets[0]
         if reset:
             self._resets.pop(0)
@@ -234,7 +250,7 @@ class MissionRunner:
             known_tracks=frozenset(self.tracker.tracks),
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
             sites=self.sim.sites, target_site=m.target_site(), operator_reset=reset,
-            perception_age=t - self._last_frame_t,
+            perception_age=t - self._last_frame_t, nearby=tuple(nearby),
         )  # fmt: skip
         self.writer.snapshot = snap
         self._tick_tree()
@@ -248,16 +264,7 @@ class MissionRunner:
         following = mode is Mode.FOLLOW
         gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
                           followed=following and p.track_id == locked) for p in people]  # fmt: skip
-        # People seen a little while ago still count for safety where they were last tracked:
-        # a camera-only robot must not forget someone who stepped out of its view.
-        seen = {p.track_id for p in people}
-        for tr in self.tracker.confirmed():
-            if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
-                x, y = world_to_robot(tr.position, pose)
-                gaps.append(PersonGap(float(x), float(y)))
-        for x, y in frame.proximity:  # the 360-degree safety ring: anyone beside or behind the robot
-            if all(math.hypot(x - g.x, y - g.y) > 0.5 for g in gaps):
-                gaps.append(PersonGap(x, y))
+        gaps += [PersonGap(x, y) for x, y in nearby]
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP,

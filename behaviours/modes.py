@@ -20,6 +20,7 @@ from agribot.control.follow import follow_distance_goal
 from agribot.mission import Following, Navigation, Safety
 from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
+from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
 from behaviours.transitions import next_mode
 from behaviours.types import Decision, Goal, Mode, Snapshot
 
@@ -54,7 +55,7 @@ class TreeConfig:
     planner: Planner = straight_line_planner
     clearance: ClearanceMap | None = None  # the map's obstacle distance (EmergencyRetreat)
     robot_width: float = 0.7  # [m]
-    face_tolerance: float = math.radians(20)  # holding: turn to the locked worker beyond this
+    facing: Facing = Facing()  # holding for the locked worker: turn to face her
 
 
 def _client(behaviour: py_trees.behaviour.Behaviour, read: tuple[str, ...],
@@ -316,24 +317,40 @@ def nearest_x(snap: Snapshot, track_id: int) -> float:
 
 
 class HoldForWorker(py_trees.behaviour.Behaviour):
-    """Action while locked and idle: hold still, turning to face the locked worker if unseen."""
+    """Action while the robot waits, locked, for the worker's next gesture (``locked``, ``pause``).
 
-    def __init__(self, config: TreeConfig) -> None:
-        super().__init__("HoldForWorker")
-        self.config = config
+    It stays where it is and turns in place to face the locked worker (``behaviours.facing``:
+    yaw only, bounded rate, hysteresis), so her arms are inside the camera image; a turn whose
+    swept outline would come too close to a person or a solid box is not made. Only the locked
+    worker is ever turned to. It keeps RUNNING while its mode lasts, so the turn's hysteresis
+    state survives from tick to tick.
+    """
+
+    def __init__(self, config: TreeConfig, waiting: str = "waiting for the locked worker",
+                 name: str = "HoldForWorker") -> None:  # fmt: skip
+        super().__init__(name)
+        self.config, self.waiting = config, waiting
         self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,))
+        self.turning = False
+
+    def initialise(self) -> None:
+        self.turning = False
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
-        locked = self.bb.locked_id
-        where = snap.track_positions.get(locked) if locked is not None else None
-        if snap.person(locked) is None and where is not None:
-            x, y, h = snap.pose
-            bearing = math.atan2(where[1] - y, where[0] - x) - h
-            bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-            if abs(bearing) > self.config.face_tolerance:
-                self.bb.goal = Goal("velocity", "turning to face the locked worker",
-                                    v=0.0, w=math.copysign(0.6, bearing))  # fmt: skip
-                return Status.SUCCESS
-        self.bb.goal = Goal("stop", "waiting for the locked worker")
-        return Status.SUCCESS
+        c = self.config
+        where = worker_bearing(snap, self.bb.locked_id)
+        w = turn_rate(where[0], where[1], self.turning, c.facing) if where is not None else 0.0
+        self.turning = False
+        if where is None or w == 0.0:
+            self.bb.goal = Goal("stop", self.waiting)
+            return Status.RUNNING
+        bearing = where[0]
+        why = sweep_blocked(snap, bearing, c.robot_length, c.robot_width, c.safety, c.clearance)
+        if why is not None:
+            self.bb.goal = Goal("stop", f"{self.waiting}; not turning to her: {why}")
+            return Status.RUNNING
+        self.turning = True
+        self.bb.goal = Goal("velocity", f"{self.waiting}; turning to face her ({math.degrees(bearing):+.0f} deg)",
+                            v=0.0, w=w)  # fmt: skip
+        return Status.RUNNING

@@ -41,7 +41,7 @@ def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviou
         _mode(Mode.NAVIGATE, NavigateTo("site", config)),
         _mode(Mode.RETURN, NavigateTo("nav_start", config)),
         _mode(Mode.FOLLOW, follow),
-        _mode(Mode.PAUSE, Halt("following paused", name="HaltPaused")),
+        _mode(Mode.PAUSE, HoldForWorker(config, "following paused", name="HoldPaused")),
         _mode(Mode.LOCKED, HoldForWorker(config)),
         Halt("nobody locked", name="HaltIdle"),
     ])  # fmt: skip

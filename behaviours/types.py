@@ -57,6 +57,9 @@ class Snapshot:
     target_site: str | None = None
     operator_reset: bool = False  # the deliberate e-stop reset was pressed this tick
     perception_age: float = 0.0  # [s] since the last camera frame
+    # robot-frame (X, Y) [m] of people only the safety side knows of: tracks lost in the last
+    # few seconds (where last seen) and the 360-degree proximity ring's detections
+    nearby: tuple[tuple[float, float], ...] = ()
 
     def person(self, track_id: int | None) -> Person | None:
         return next((p for p in self.people if p.track_id == track_id), None)

@@ -1,5 +1,7 @@
 # Seed 002 scenario 2: the locked worker sends the robot to a predefined site by GPS
 # (right-hand wave), walks over, and unlocks it there (left-hand raise).
+# Locked and waiting (before setting off, on arrival) the robot turns in place to face her,
+# so both her arms are inside the camera image when she gestures.
 name: gps_navigate
 description: lock, navigate by GPS to a site, unlock on arrival
 seed: 5
@@ -27,11 +29,6 @@ workers:
       - {turn: robot}
       - {at: 45, gesture: left_hand_raise}      # unlock, once the robot has arrived and turned
       - {stand: 30}
-# Gestures stay on the oracle here: ana's right arm (navigate wave, 23 deg off the camera
-# axis) is outside the default image; a wide lens shows it, but then the robot sees her
-# walk beside its path, slows, arrives later and has not turned to her by the time she
-# unlocks behind it. Neural needs the tree to turn to face the locked worker on arrival.
-recognisers: {gesture: oracle, activity: neural}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

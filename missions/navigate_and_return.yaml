@@ -31,10 +31,7 @@ workers:
       - {turn: robot}
       - {at: 55, gesture: right_fist}        # return to where navigation began
       - {stand: 60}
-# Gestures stay on the oracle here: at the depot ana stands ~40 deg to the side of the
-# robot's heading and her right arm, the return fist, is outside the camera image; the
-# neural recogniser cannot see it until the tree turns to face the locked worker.
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

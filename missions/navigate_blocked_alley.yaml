@@ -1,7 +1,8 @@
 # Seed 002: an unreachable goal "halts and waits for the locked person" -- here because a
 # co-worker harvests in the only (dead-end) alley to the site. The robot gives way, finds no
 # way round, and after navigation.blocked_timeout without progress halts (the event log says
-# why) and waits, locked. Once he has moved on, the locked worker sends it again.
+# why) and waits, locked, turning in place to face her (she stands ~36 deg to its side) so
+# the camera sees her arms. Once he has moved on, the locked worker sends it again.
 name: navigate_blocked_alley
 description: the path is blocked by a worker longer than the timeout -> halt, wait, resume on command
 seed: 61
@@ -38,10 +39,7 @@ workers:
       - {walk_to: [27.0, 10.0], speed: 1.0}        # moves on, deeper into the alley
       - {turn: 180}
       - {stand: 60}
-# Gestures stay on the oracle here: halted in the alley mouth the robot faces north and
-# ana stands ~36 deg to its side with her right arm outside the image when she waves it
-# (resume); the neural recogniser cannot see it until the tree turns to face her.
-recognisers: {gesture: oracle, activity: oracle}
+recognisers: {activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 15}

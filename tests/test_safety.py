@@ -66,6 +66,20 @@ def test_fuzz_missions_are_deterministic() -> None:
     assert a == b and a != random_mission(43)
 
 
+def test_fuzz_gesture_family_changes_only_the_gesture_recogniser() -> None:
+    neural, oracle = random_mission(7), random_mission(7, "oracle")
+    assert neural.recognisers.gesture.family == "neural" and oracle.recognisers.gesture.family == "oracle"
+    assert oracle.recognisers.gesture.flicker > 0.0 or oracle.recognisers.gesture.confusion
+    drawn = {"recognisers", "workers"}
+    assert neural.model_dump(exclude=drawn) == oracle.model_dump(exclude=drawn)
+    for wn, wo in zip(neural.workers, oracle.workers, strict=True):  # the same scripts, brought near the robot
+        assert [getattr(st, "gesture", None) for st in wn.script] == [getattr(st, "gesture", None) for st in wo.script]
+        assert 1.5 <= wn.pose[0] - neural.robot.pose[0] <= 6.0 and abs(wn.pose[1] - neural.robot.pose[1]) <= 2.0
+    assert neural.recognisers.activity == oracle.recognisers.activity
+    with pytest.raises(ValueError, match="gesture recogniser"):
+        random_mission(7, "scripted")
+
+
 class Exploding:
     """A recogniser that fails in the middle of a run."""
 
