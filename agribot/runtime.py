@@ -19,33 +19,29 @@ from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
+from agribot.control.safety import SafeCommand, SafetyGovernor
 from agribot.mission import Mission
 from agribot.navigation.gnss import gnss_model
 from agribot.navigation.localisation import Localiser, PoseEstimate
 from agribot.navigation.planner import GridPlanner
 from agribot.perception.fusion import stsgcn_fuser_factory
-from agribot.perception.geometry import following_point, keypoints_to_robot
+from agribot.perception.geometry import keypoints_to_robot
 from agribot.perception.tracking import (
     Observation,
     PersonTracker,
     TrackerConfig,
-    robot_to_world,
     world_to_robot,
 )
 from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
 from agribot.report.recorder import Recorder
-from agribot.sim.activities import NEAR_ACTIVITIES
 from agribot.sim.simulator import SensorFrame, Simulator
+from agribot.wiring import drive, observation, people_in_view, person_gaps, remembered_people
 from behaviours.facing import Facing
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
+from behaviours.types import CommandEvent, Goal, Mode, Snapshot
 
 ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
-SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
-ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
-SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they were last seen
 
 
 @dataclass(frozen=True)
@@ -155,23 +151,9 @@ class MissionRunner:
 
     def _observations(self, frame: SensorFrame, pose: PoseEstimate) -> list[Observation]:
         cam, method = self.mission.robot.camera, self.mission.perception.following_point
-        out = []
-        for det in frame.detections:
-            skel = keypoints_to_robot(det.keypoints, det.depth, cam)
-            point = following_point(skel, method)
-            # Associate by clearly seen joints: a hidden joint comes back at the leaf's depth.
-            sure = following_point(skel, method, ANCHOR_CONFIDENCE)
-            if sure is not None:
-                anchor = sure[:2]
-            elif point is not None:
-                anchor = point[:2]
-            else:  # no hips/knees: associate by the visible joints, but drive to nothing
-                vis = skel[skel[:, 3] >= 0.3, :2]
-                if len(vis) == 0:
-                    continue
-                anchor = vis.mean(axis=0)
-            out.append(Observation(skel, point, robot_to_world(anchor, pose), det.person))
-        return out
+        obs = (observation(keypoints_to_robot(d.keypoints, d.depth, cam), method, pose, d.person)
+               for d in frame.detections)  # fmt: skip
+        return [ob for ob in obs if ob is not None]
 
     # ------------------------------------------------------------------ the tick
     def tick(self) -> SafeCommand:
@@ -218,29 +200,8 @@ class MissionRunner:
             self._activity = None
         clock.lap("recognisers")
 
-        people = []
-        for tr in self.tracker.confirmed():
-            if t - tr.last_seen <= SEEN_RECENTLY:
-                x, y = world_to_robot(tr.position, pose)
-                vx, vy = tr.velocity
-                c, s_ = math.cos(pose.heading), math.sin(pose.heading)
-                rng_ = max(math.hypot(x, y), 1e-6)
-                radial = ((c * vx + s_ * vy) * x + (-s_ * vx + c * vy) * y) / rng_
-                people.append(Person(tr.id, float(x), float(y), self.tracker.target_ok(tr.id, t),
-                                     float(radial)))  # fmt: skip
-        # People seen a little while ago still count for safety where they were last tracked:
-        # a camera-only robot must not forget someone who stepped out of its view.
-        seen = {p.track_id for p in people}
-        nearby: list[tuple[float, float]] = []
-        for tr in self.tracker.confirmed():
-            if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
-                x, y = world_to_robot(tr.position, pose)
-                nearby.append((float(x), float(y)))
-        known = [(p.x, p.y) for p in people] + nearby
-        for x, y in frame.proximity:  # the 360-degree safety ring: anyone beside or behind the robot
-            if all(math.hypot(x - kx, y - ky) > 0.5 for kx, ky in known):
-                nearby.append((x, y))
-                known.append((x, y))
+        people = people_in_view(self.tracker, pose, t)
+        nearby = remembered_people(self.tracker, pose, t, people, frame.proximity)
         reset = bool(self._resets) and t + 1e-9 >= self._resets[0]
         if reset:
             self._resets.pop(0)
@@ -258,13 +219,9 @@ class MissionRunner:
         goal: Goal = self.reader.goal
         clock.lap("tree")
 
-        v, w = self._control(goal, pose, [(p.x, p.y) for p in people])
+        v, w = drive(goal, self.follow, self.path, pose, self.dt, [(p.x, p.y) for p in people])
         locked = self.reader.locked_id
-        near = snap.locked_activity in NEAR_ACTIVITIES and mode is Mode.FOLLOW
-        following = mode is Mode.FOLLOW
-        gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                          followed=following and p.track_id == locked) for p in people]  # fmt: skip
-        gaps += [PersonGap(x, y) for x, y in nearby]
+        gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP,
@@ -298,19 +255,6 @@ class MissionRunner:
             return
         tree.root.tick_once()
         tree.count += 1
-
-    def _control(self, goal: Goal, pose: PoseEstimate, people: list[tuple[float, float]]) -> tuple[float, float]:
-        if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
-            v, w, _ = self.follow.command(goal.target[0], goal.target[1], goal.d_goal, self.dt,
-                                          goal.radial_speed)  # fmt: skip
-            return v, w
-        self.follow.reset()
-        if goal.kind == "navigate" and goal.path is not None:
-            v, w, _ = self.path.command(goal.path, pose, people)
-            return v, w
-        if goal.kind == "velocity":
-            return goal.v, goal.w
-        return 0.0, 0.0
 
     def run(self, on_tick: Callable[[float], None] | None = None) -> Recorder:
         """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars).

@@ -28,24 +28,24 @@ import py_trees
 from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap, SafetyGovernor
+from agribot.control.safety import SafetyGovernor
 from agribot.mission import Camera, Mission
 from agribot.navigation.localisation import PoseEstimate
 from agribot.navigation.planner import GridPlanner
 from agribot.perception.depth import ASSUMED_BODY_HEIGHT, estimate_depth, sample_depth
 from agribot.perception.fusion import stsgcn_fuser_factory
-from agribot.perception.geometry import following_point, keypoints_to_robot
-from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig, robot_to_world, world_to_robot
+from agribot.perception.geometry import keypoints_to_robot
+from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig, world_to_robot
 from agribot.pose.base import PoseBackend, PoseDetection
 from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
-from agribot.runtime import ACTIVITY_HOLD, ANCHOR_CONFIDENCE, SAFETY_MEMORY, SEEN_RECENTLY
-from agribot.sim.activities import NEAR_ACTIVITIES
+from agribot.runtime import ACTIVITY_HOLD
 from agribot.sim.world import Occluders
 from agribot.sources.base import Frame, FrameSource, Intrinsics
+from agribot.wiring import drive, observation, people_in_view, person_gaps, remembered_people
 from behaviours.facing import Facing
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
+from behaviours.types import CommandEvent, Goal, Mode, Snapshot
 
 STAGES = ("source", "pose", "perception", "recognisers", "tree", "control")
 STATIC_POSE = PoseEstimate(0.0, 0.0, 0.0, 0.0)
@@ -235,13 +235,14 @@ class ReplayRunner:
         lap("perception")
         commands = self._recognise(t, views)
         lap("recognisers")
-        people = self._people(t)
+        people = people_in_view(self.tracker, STATIC_POSE, t)
+        nearby = remembered_people(self.tracker, STATIC_POSE, t, people)  # a recording has no safety ring
         snap = Snapshot(
             t=t, pose=(0.0, 0.0, 0.0), commands=tuple(commands), people=tuple(people),
             locked_activity=self._activity[0] if self._activity else None,
             known_tracks=frozenset(self.tracker.tracks),
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
-            sites={}, target_site=None, operator_reset=False, perception_age=0.0,
+            sites={}, target_site=None, operator_reset=False, perception_age=0.0, nearby=tuple(nearby),
         )  # fmt: skip
         self.writer.snapshot = snap
         self.tree.tick()
@@ -249,10 +250,9 @@ class ReplayRunner:
         goal: Goal = self.reader.goal
         lap("tree")
         locked = self.reader.locked_id
-        v, w = self._control(goal, dt, [(p.x, p.y) for p in people])
-        safe = self.governor.govern(v, w, pose=snap.pose, people=self._gaps(t, people, mode, locked,
-                                                                            snap.locked_activity),
-                                    perception_age=0.0, estop=mode is Mode.ESTOP)  # fmt: skip
+        v, w = drive(goal, self.follow, self.path, STATIC_POSE, dt, [(p.x, p.y) for p in people])
+        gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
+        safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=0.0, estop=mode is Mode.ESTOP)
         lap("control")
 
         dist = None
@@ -273,22 +273,13 @@ class ReplayRunner:
             kp = np.asarray(det.keypoints, float)
             depth, how = self._depth(det, frame, cam)
             skel = keypoints_to_robot(kp, depth, cam)
-            point = following_point(skel, method)
-            sure = following_point(skel, method, ANCHOR_CONFIDENCE)
+            ob = observation(skel, method, STATIC_POSE)
+            point = ob.point if ob is not None else None
             view = PersonView(kp, None, how, float(math.hypot(point[0], point[1])) if point is not None else None)
             views.append(view)
-            # associate by clearly seen joints, as the runtime does
-            if sure is not None:
-                anchor = sure[:2]
-            elif point is not None:
-                anchor = point[:2]
-            else:
-                vis = skel[skel[:, 3] >= 0.3, :2]
-                if len(vis) == 0:
-                    continue
-                anchor = vis.mean(axis=0)
-            obs.append(Observation(skel, point, robot_to_world(anchor, STATIC_POSE), -1))
-            view_of.append(view)
+            if ob is not None:
+                obs.append(ob)
+                view_of.append(view)
         for tid in self.tracker.update(t, obs, self._in_view, STATIC_POSE):
             self.gesture.forget(tid)
             self.activity.forget(tid)
@@ -322,43 +313,6 @@ class ReplayRunner:
             if view.track in self._labels:
                 view.gesture, view.activity = self._labels[view.track]
         return commands
-
-    def _people(self, t: float) -> list[Person]:
-        """Confirmed tracks seen recently, as the tree sees them (robot frame, radial speed)."""
-        people = []
-        for tr in self.tracker.confirmed():
-            if t - tr.last_seen <= SEEN_RECENTLY:
-                x, y = world_to_robot(tr.position, STATIC_POSE)
-                vx, vy = tr.velocity
-                radial = (vx * x + vy * y) / max(math.hypot(x, y), 1e-6)
-                people.append(Person(tr.id, float(x), float(y), self.tracker.target_ok(tr.id, t), float(radial)))
-        return people
-
-    def _gaps(self, t: float, people: list[Person], mode: Mode, locked: int | None,
-              activity: str | None) -> list[PersonGap]:  # fmt: skip
-        """The people the safety governor keeps clear of: those in view, and those seen within
-        ``SAFETY_MEMORY`` where they were last tracked (a recording has no safety ring)."""
-        near = activity in NEAR_ACTIVITIES and mode is Mode.FOLLOW
-        gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                          followed=mode is Mode.FOLLOW and p.track_id == locked) for p in people]  # fmt: skip
-        seen = {p.track_id for p in people}
-        for tr in self.tracker.confirmed():
-            if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
-                x, y = world_to_robot(tr.position, STATIC_POSE)
-                gaps.append(PersonGap(float(x), float(y)))
-        return gaps
-
-    def _control(self, goal: Goal, dt: float, people: list[tuple[float, float]]) -> tuple[float, float]:
-        if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
-            v, w, _ = self.follow.command(goal.target[0], goal.target[1], goal.d_goal, dt, goal.radial_speed)
-            return v, w
-        self.follow.reset()
-        if goal.kind == "navigate" and goal.path is not None:
-            v, w, _ = self.path.command(goal.path, STATIC_POSE, people)
-            return v, w
-        if goal.kind == "velocity":
-            return goal.v, goal.w
-        return 0.0, 0.0
 
     def _record(self, r: TickResult, decisions: list[Any], goal: Goal, interventions: tuple[str, ...]) -> None:
         log, t = self.log, round(r.t, 6)

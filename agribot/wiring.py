@@ -1,0 +1,108 @@
+"""The glue both tick loops share: the simulator's (agribot.runtime) and a recording's (agribot.replay).
+
+Each function is one step of design.md's data flow between two stages: a robot-frame skeleton
+to a tracker observation, the tracks to the people the tree sees and the safety governor keeps
+clear of, and the tree's goal to a (v, ω) command.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agribot.control.follow import FollowController
+from agribot.control.path import PathTracker
+from agribot.control.safety import PersonGap
+from agribot.navigation.localisation import PoseEstimate
+from agribot.perception.geometry import following_point
+from agribot.perception.tracking import Observation, PersonTracker, robot_to_world, world_to_robot
+from agribot.sim.activities import NEAR_ACTIVITIES
+from behaviours.types import Goal, Mode, Person
+
+SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
+ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
+SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they were last seen
+RING_MERGE = 0.5  # [m] a safety-ring return this close to a known person is that person
+
+
+def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int = -1) -> Observation | None:
+    """A tracker observation from a robot-frame skeleton (17, 4), or None with nothing to go on.
+
+    The following point (seed 000 Eq 14, ``method``) is what the robot drives to; association
+    uses the same point from clearly seen joints only (a hidden joint comes back at the leaf's
+    depth), else the point, else the mean of the visible joints (then there is nothing to drive to).
+    ``person`` is the simulator's ground-truth index (-1 on a recording).
+    """
+    point = following_point(skel, method)
+    sure = following_point(skel, method, ANCHOR_CONFIDENCE)
+    if sure is not None:
+        anchor = sure[:2]
+    elif point is not None:
+        anchor = point[:2]
+    else:
+        vis = skel[skel[:, 3] >= 0.3, :2]
+        if len(vis) == 0:
+            return None
+        anchor = vis.mean(axis=0)
+    return Observation(skel, point, robot_to_world(anchor, pose), person)
+
+
+def people_in_view(tracker: PersonTracker, pose: PoseEstimate, t: float) -> list[Person]:
+    """Confirmed tracks seen within ``SEEN_RECENTLY`` as the tree sees them: robot-frame x, y [m],
+    whether the track is good enough to follow, and the radial speed [m/s] (+: moving away)."""
+    c, s = math.cos(pose.heading), math.sin(pose.heading)
+    people = []
+    for tr in tracker.confirmed():
+        if t - tr.last_seen <= SEEN_RECENTLY:
+            x, y = world_to_robot(tr.position, pose)
+            vx, vy = tr.velocity
+            radial = ((c * vx + s * vy) * x + (-s * vx + c * vy) * y) / max(math.hypot(x, y), 1e-6)
+            people.append(Person(tr.id, float(x), float(y), tracker.target_ok(tr.id, t), float(radial)))
+    return people
+
+
+def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, people: list[Person],
+                      ring: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:  # fmt: skip
+    """People the robot knows of but does not see now, robot frame (x, y) [m]: tracks lost within
+    ``SAFETY_MEMORY`` where they were last tracked (a camera-only robot must not forget someone who
+    stepped out of view), then safety-ring returns (360°) not within ``RING_MERGE`` of anyone known."""
+    seen = {p.track_id for p in people}
+    nearby: list[tuple[float, float]] = []
+    for tr in tracker.confirmed():
+        if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
+            x, y = world_to_robot(tr.position, pose)
+            nearby.append((float(x), float(y)))
+    known = [(p.x, p.y) for p in people] + nearby
+    for x, y in ring:
+        if all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
+            nearby.append((x, y))
+            known.append((x, y))
+    return nearby
+
+
+def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: Mode, locked: int | None,
+                activity: str | None) -> list[PersonGap]:  # fmt: skip
+    """Everyone the safety governor keeps clear of; the followed worker is marked (and, while she
+    loads a crate, allowed the loading approach of seed 000 Eq 15)."""
+    following = mode is Mode.FOLLOW
+    near = following and activity in NEAR_ACTIVITIES
+    gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
+                      followed=following and p.track_id == locked) for p in people]  # fmt: skip
+    gaps += [PersonGap(x, y) for x, y in nearby]
+    return gaps
+
+
+def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEstimate, dt: float,
+          people: list[tuple[float, float]]) -> tuple[float, float]:  # fmt: skip
+    """The (v [m/s], ω [rad/s]) the tree's goal asks for: follow (Eq 15-17), a path, a velocity, or stop."""
+    if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
+        v, w, _ = follow.command(goal.target[0], goal.target[1], goal.d_goal, dt, goal.radial_speed)
+        return v, w
+    follow.reset()
+    if goal.kind == "navigate" and goal.path is not None:
+        v, w, _ = path.command(goal.path, pose, people)
+        return v, w
+    if goal.kind == "velocity":
+        return goal.v, goal.w
+    return 0.0, 0.0
