@@ -67,3 +67,15 @@ def test_every_seed_002_baseline_fits_and_predicts() -> None:
     for name in BASELINES:
         pred = make_baseline(name).fit(x, labels).predict(x)
         assert (pred == labels).mean() > 0.6, name
+
+
+def test_command_detection_counts_the_held_gesture_clips_whose_command_fires() -> None:
+    from agribot.mission import CommandGate
+    from agribot.recognisers.gesture import NeuralGestureRecogniser
+    from models.gesture.evaluate import command_detection
+
+    rec = NeuralGestureRecogniser()
+    shipped = command_detection(rec, seed=0, clips_per_class=3)
+    never = command_detection(rec, seed=0, clips_per_class=3, gate=CommandGate(hold=60.0, emergency_hold=60.0))
+    assert shipped["all"] > 0.5 and set(shipped) >= {"left_hand_wave", "both_hands_wave", "wrong_command"}
+    assert never["all"] == 0.0 and never["wrong_command"] == 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from agribot.mission import Camera
 from agribot.skeleton import Joint
@@ -81,3 +82,29 @@ def test_the_tail_of_a_released_gesture_is_standing() -> None:
         if window.any() and not window[-3:].any() and window.mean() < 0.5:
             assert lab == "standing", (s, lab)
     assert any(s <= last_in < s + 5 and lab == "standing" for s, lab in enumerate(labels))
+
+
+def test_hard_negatives_add_only_standing_windows_of_look_alike_behaviours() -> None:
+    classes = ("left_hand_come", "standing", "walking")
+    base = build_windows(classes, 3, seed=0, n_subjects=4)
+    more = build_windows(classes, 3, seed=0, n_subjects=4, hard_negative_clips=2)
+    again = build_windows(classes, 3, seed=0, n_subjects=4, hard_negative_clips=2)
+    n = len(base.labels)
+    np.testing.assert_array_equal(more.features[:n], base.features)  # the balanced set is unchanged
+    extra = more.labels[n:]
+    assert len(extra) > 0 and (extra == classes.index("standing")).all()
+    np.testing.assert_array_equal(more.features, again.features)
+
+
+def test_a_standing_clip_can_be_one_chosen_behaviour() -> None:
+    subj = sample_subject(np.random.default_rng(4))
+    camera = Camera(pitch_deg=0.0, height=1.5)
+    rises = []
+    for k in range(4):  # "head": one hand goes up to the head, so a wrist rises well above its hang
+        clip = make_clip("standing", np.random.default_rng(k), subj, camera=camera, standing_kind="head")
+        z = clip.frames[:, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST], 2]
+        seen = clip.frames[:, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST], 3] >= 0.5
+        rises.append(float(np.nanmax(np.where(seen, z, np.nan)) - np.nanmin(np.where(seen, z, np.nan))))
+    assert max(rises) > 0.4, rises
+    with pytest.raises(ValueError, match="standing_kind"):
+        make_clip("left_fist", np.random.default_rng(0), subj, standing_kind="head")

@@ -44,10 +44,16 @@ def test_validation_holds_out_a_quarter_of_the_subjects() -> None:
 def test_train_command_writes_weights_and_a_model_card(tmp_path: Path) -> None:
     out = tmp_path / "g.pt"
     rc = main(["--clips-per-class", "3", "--subjects", "4", "--stream-seconds", "0", "--max-epochs", "2",
-               "--classes", *CLASSES, "--no-eval", "--quiet", "--out", str(out)])  # fmt: skip
+               "--hard-negatives", "2", "--classes", *CLASSES, "--no-eval", "--no-calibrate", "--quiet",
+               "--out", str(out)])  # fmt: skip
     assert rc == 0
     model = load_model(out)
     assert model.classes == CLASSES
+    assert model.meta["config"]["hard_negative_clips"] == 2
     card = out.with_suffix(".md").read_text()
-    for needle in ("agribot train gesture", "left_fist", "seed 0", "Validation", "Trained:"):
+    for needle in ("agribot train gesture", "left_fist", "seed 0", "Validation", "Trained:",
+                   "2 extra `standing` clips"):  # fmt: skip
         assert needle in card
+    out.with_suffix(".md").unlink()
+    assert main(["--card-only", "--no-eval", "--out", str(out)]) == 0  # the card again, from the weights
+    assert out.with_suffix(".md").read_text() == card

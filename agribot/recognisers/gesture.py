@@ -46,7 +46,73 @@ DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "
 HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
 SMOOTHING = 1  # windows averaged per estimate (measured by `agribot eval gesture`)
 AGREE = 4  # consecutive windows that must agree before the label changes (hysteresis)
+MAX_AGREE = 16  # the longest hysteresis [windows]
 _EPS = 1e-6
+
+
+@dataclass(frozen=True)
+class FarHysteresis:
+    """Distance-dependent hysteresis, calibrated by ``agribot train gesture`` (stored in the
+    weights' ``meta["streaming"]``; :mod:`models.gesture.calibrate`): beyond ``far_m`` [m]
+    (median shoulder distance over the window) a new label needs ``far_agree`` agreeing
+    windows instead of ``agree``, where a person is a few pixels of arm and a hand to the
+    head looks like a raise. ``far_agree == agree`` or ``far_m = inf``: no change. At every
+    distance, a window whose most probable class beats ``standing`` by less than ``margin``
+    (probability) votes ``standing``. ``FarHysteresis()``: the plain 4-window hysteresis."""
+
+    far_m: float = math.inf
+    far_agree: int = AGREE
+    margin: float = 0.0  # a window whose top class leads ``standing`` by less votes for ``standing``
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> FarHysteresis:
+        s = meta.get("streaming", {})
+        return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)))
+
+
+class LabelHysteresis:
+    """One person's label filter: the reported class changes only once the last ``k``
+    consecutive windows' arg-max class is the new one, ``k = agree`` for windows at most
+    ``far.far_m`` away and ``far.far_agree`` beyond. :meth:`step` takes a window's class
+    probabilities (C,) and distance [m] (None: no readable window, which restarts it) and
+    returns the stable class index (None before the first agreement)."""
+
+    def __init__(self, agree: int = AGREE, far: FarHysteresis | None = None, idle: int | None = None) -> None:
+        self.agree = agree
+        self.far = far or FarHysteresis(far_agree=agree)
+        self.idle = idle  # the class a low-margin window votes for (None: margin unused)
+        self._tops: deque[int] = deque(maxlen=MAX_AGREE)
+        self.stable: int | None = None
+
+    def reset(self) -> None:
+        self._tops.clear()
+        self.stable = None
+
+    def step(self, p: np.ndarray | None, distance: float = 0.0) -> int | None:
+        if p is None:
+            self.reset()
+            return None
+        top = int(np.argmax(p))
+        if self.idle is not None and top != self.idle and p[top] - p[self.idle] < self.far.margin:
+            top = self.idle  # not clearly more than standing: a look-alike, not a signal
+        self._tops.append(top)
+        k = self.far.far_agree if distance > self.far.far_m else self.agree
+        last = list(self._tops)[-k:]
+        if len(last) == k and len(set(last)) == 1:
+            self.stable = last[0]
+        return self.stable
+
+
+def window_distance(windows: np.ndarray) -> np.ndarray:
+    """Median horizontal distance [m] of the shoulders over each window. (N, T, 17, 4) -> (N,);
+    NaN where no shoulder is seen (such windows are unreadable anyway)."""
+    d = np.linalg.norm(windows[:, :, 5:7, :2], axis=-1)
+    d = np.where(windows[:, :, 5:7, 3] > 0, d, np.nan)
+    out = np.full(len(windows), np.nan)
+    ok = np.isfinite(d).any(axis=(1, 2))
+    if ok.any():
+        out[ok] = np.nanmedian(d[ok].reshape(int(ok.sum()), -1), axis=1)
+    return out
 
 
 @dataclass
@@ -56,8 +122,7 @@ class _Track:
     last_eval: float = -math.inf
     last: Estimate | None = None
     probs: deque[np.ndarray] = field(default_factory=lambda: deque(maxlen=8))
-    tops: deque[int] = field(default_factory=lambda: deque(maxlen=8))  # recent arg-max classes
-    stable: int | None = None  # the label reported (index), changed only by ``agree`` windows
+    hysteresis: LabelHysteresis = field(default_factory=LabelHysteresis)  # the label reported
 
 
 class NeuralGestureRecogniser:
@@ -72,22 +137,28 @@ class NeuralGestureRecogniser:
     consecutive windows' most probable class is the new one (a brief look-alike movement,
     such as reaching for a crate, does not become a gesture); until then the previous
     label is reported with its current probability, and nothing before the first agreement.
-    Measured by ``agribot eval gesture`` (false commands per 10 min against detection).
+    Beyond the weights' calibrated distance a longer hysteresis applies (:class:`FarHysteresis`,
+    ``far``: override it). Measured by ``agribot eval gesture`` (false commands per 10 min
+    against command detection).
     ``backend``: the inference engine (:data:`models.gesture.lstm.BACKENDS`; default
     onnxruntime when installed, else TorchScript).
     """
 
     def __init__(self, weights: str | os.PathLike[str] | None = None, smoothing: int = SMOOTHING,
-                 backend: str | None = None, agree: int = AGREE) -> None:  # fmt: skip
+                 backend: str | None = None, agree: int = AGREE,
+                 far: FarHysteresis | None = None) -> None:  # fmt: skip
         if smoothing < 1:
             raise ValueError(f"smoothing must be >= 1 window, got {smoothing}")
-        if not 1 <= agree <= 8:
-            raise ValueError(f"agree must be 1-8 windows, got {agree}")
         self.smoothing = smoothing
         self.agree = agree
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         self.model: GestureModel = load_model(self.weights, known_classes=set(GESTURES))
+        self.far = far or FarHysteresis.from_meta(self.model.meta)
+        for name, k in (("agree", agree), ("far_agree", self.far.far_agree)):
+            if not 1 <= k <= MAX_AGREE:
+                raise ValueError(f"{name} must be 1-{MAX_AGREE} windows, got {k}")
         self.classes = self.model.classes
+        self._idle = self.classes.index("standing") if "standing" in self.classes else None
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
@@ -121,10 +192,11 @@ class NeuralGestureRecogniser:
             return out
         windows = np.stack([w for *_, w in due])
         readable = arms_readable(windows)
+        distance = window_distance(windows)
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
         k = 0
-        for (i, track, t, _), ok in zip(due, readable, strict=True):
+        for (i, track, t, _), ok, dist in zip(due, readable, distance, strict=True):
             if not ok:
                 self._reset(track)
                 track.last = out[i] = None
@@ -133,22 +205,17 @@ class NeuralGestureRecogniser:
             k += 1
             recent = list(track.probs)[-self.smoothing:]
             p = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
-            track.tops.append(int(np.argmax(p)))
-            last = list(track.tops)[-self.agree:]
-            if len(last) == self.agree and len(set(last)) == 1:
-                track.stable = last[0]
-            if track.stable is None:
+            c = track.hysteresis.step(p, float(dist))
+            if c is None:
                 track.last = out[i] = None  # no agreement yet
                 continue
-            c = track.stable
             track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t))
         return out
 
     @staticmethod
     def _reset(track: _Track) -> None:
         track.probs.clear()
-        track.tops.clear()
-        track.stable = None
+        track.hysteresis.reset()
 
     def _push(self, track_id: int, t: float, skeleton: np.ndarray) -> _Track:
         frame = np.asarray(skeleton, dtype=np.float64)
@@ -161,7 +228,7 @@ class NeuralGestureRecogniser:
             raise SkeletonShapeError(f"gesture recogniser: time must be finite, got {t}")
         track = self._tracks.get(track_id)
         if track is None or (track.times and t < track.times[-1] - _EPS):
-            track = self._tracks[track_id] = _Track()
+            track = self._tracks[track_id] = _Track(hysteresis=LabelHysteresis(self.agree, self.far, self._idle))
         track.times.append(float(t))
         track.frames.append(frame)
         while track.times and track.times[0] < t - HISTORY_S:

@@ -11,7 +11,8 @@ Figures printed (and written with ``--json PATH``):
    and the LSTM, plus the feature ablation (seed-002 angles only vs. our full set, LR);
 3. false commands per 10 simulated minutes while a worker stands, walks or harvests,
    streamed through :class:`NeuralGestureRecogniser` and the runtime's command gate
-   (:class:`agribot.commands.CommandGateFilter` with the mission defaults);
+   (:class:`agribot.commands.CommandGateFilter` with the mission defaults), and the share of
+   held-out gesture clips whose command that gate fires (the cost of suppressing false ones);
 4. accuracy and confusion matrix on the real recordings (skipped when the folder is absent).
 """
 
@@ -85,6 +86,48 @@ def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed
     return out
 
 
+LEAD_IN_S = 1.0  # [s] the clip's first frame held before it, so a full window exists at the onset
+
+
+def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_class: int = 40,
+                      gate: CommandGate | None = None, n_subjects: int = 20) -> dict[str, float]:  # fmt: skip
+    """Share of held-out gesture clips (test-split subjects, default sensor) whose command the
+    runtime's gate fires, per command class and overall, and the share firing another command.
+
+    Each clip (idle -> gesture held 0.8-3 s -> idle) is streamed through ``recogniser`` and
+    :class:`CommandGateFilter` after a ``LEAD_IN_S`` lead-in (its first frame repeated).
+    """
+    from models.gesture.synth import SPLIT_STREAMS, make_clip
+
+    gate = gate or CommandGate()
+    cmap = default_command_map()
+    stream = SPLIT_STREAMS["test"]
+    subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
+    lead = round(LEAD_IN_S * 10)
+    hits: dict[str, list[bool]] = {}
+    wrong = 0
+    for ci, label in enumerate(recogniser.classes):
+        if label not in cmap:
+            continue
+        for k in range(clips_per_class):
+            rng = np.random.default_rng([seed, stream, 11, ci, k])
+            sid = int(rng.integers(0, n_subjects))
+            clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera())
+            frames = np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
+            times = np.arange(len(frames)) / 10.0
+            tid = 2000 + ci * clips_per_class + k
+            ests = [recogniser.update(tid, float(t), f) for t, f in zip(times, frames, strict=True)]
+            recogniser.forget(tid)
+            fired = {g for _, g in count_commands(ests, list(times), cmap, gate)}
+            hits.setdefault(label, []).append(label in fired)
+            wrong += bool(fired - {label})
+    out = {c: float(np.mean(v)) for c, v in hits.items()}
+    n = sum(len(v) for v in hits.values())
+    out["all"] = float(sum(sum(v) for v in hits.values()) / max(n, 1))
+    out["wrong_command"] = wrong / max(n, 1)
+    return out
+
+
 def _prf(y: np.ndarray, p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pr, rc, f1, _ = precision_recall_fscore_support(y, p, labels=list(range(n)), zero_division=0)
     return pr, rc, f1
@@ -100,6 +143,7 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
     pr, rc, f1 = _prf(test.labels, pred, len(model.classes))
     rec = NeuralGestureRecogniser(weights)
     fcr = false_command_rate(rec, minutes, seed)
+    det = command_detection(rec, seed, clips_per_class)
     return {
         "test_windows": len(test.labels),
         "macro_precision": round(float(pr.mean()), 4),
@@ -109,7 +153,9 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "false_commands_per_10_min": {k: round(v, 2) for k, v in fcr.items()},
         "false_command_minutes_per_kind": minutes,
         "false_command_target_per_10_min": TARGET_FALSE_PER_10_MIN,
-        "streaming": {"agree_windows": rec.agree, "smoothing_windows": rec.smoothing, "backend": rec.backend,
+        "command_detection": {k: round(v, 3) for k, v in det.items()},
+        "streaming": {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
+                      "margin": rec.far.margin, "smoothing_windows": rec.smoothing, "backend": rec.backend,
                       "gate": CommandGate().model_dump()},
     }
 
@@ -123,6 +169,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="baseline training clips per class (default: as the model was trained)")
     p.add_argument("--minutes", type=float, default=10.0, help="simulated minutes per idle stream")
     p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA)")
+    p.add_argument("--agree", type=int, default=None, help="recogniser hysteresis windows (default: the shipped)")
+    p.add_argument("--hold", type=float, default=None, help="command gate hold [s] (default: mission default)")
+    p.add_argument("--min-confidence", type=float, default=None, help="command gate confidence (default: mission)")
+    p.add_argument("--no-detection", action="store_true", help="skip the command detection on gesture clips")
     p.add_argument("--no-baselines", action="store_true")
     p.add_argument("--no-real", action="store_true")
     p.add_argument("--json", type=Path, default=None, help="write the figures here")
@@ -177,7 +227,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         n_train = args.train_clips_per_class or int(cfg.get("clips_per_class", 150))
         train = build_windows(classes, n_train, seed, "train", int(cfg.get("subjects", 80)),
                               int(cfg.get("stride", 2)),
-                              stream_seconds=float(cfg.get("stream_seconds", 0.0)))  # fmt: skip
+                              stream_seconds=float(cfg.get("stream_seconds", 0.0)),
+                              hard_negative_clips=int(cfg.get("hard_negative_clips", 0)))  # fmt: skip
         summary = Table(title="Seed 002 Table 2 style: macro scores on held-out synthetic subjects")
         for col in ("model", "precision", "recall", "F1", "seed 002 F1", "fit s"):
             summary.add_column(col, justify="left" if col == "model" else "right")
@@ -206,14 +257,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures["table2"] = rows
         figures["feature_ablation_lr_f1"] = ablation
 
-    rec = NeuralGestureRecogniser(args.weights)
-    fcr = false_command_rate(rec, args.minutes, seed)
+    rec = NeuralGestureRecogniser(args.weights, **({"agree": args.agree} if args.agree else {}))
+    gate_args = {k: v for k, v in (("hold", args.hold), ("min_confidence", args.min_confidence)) if v is not None}
+    gate = CommandGate(**gate_args)
+    fcr = false_command_rate(rec, args.minutes, seed, gate)
     verdict = "meets" if fcr["all"] <= TARGET_FALSE_PER_10_MIN else "MISSES"
-    con.print(f"false commands per 10 simulated min (recogniser agree {rec.agree}, smoothing {rec.smoothing}; "
-              f"runtime gate, mission defaults; {args.minutes:g} min "
+    gate_note = "mission defaults" if not gate_args else ", ".join(f"{k} {v:g}" for k, v in gate_args.items())
+    con.print(f"false commands per 10 simulated min (recogniser agree {rec.agree}, {rec.far.far_agree} beyond "
+              f"{rec.far.far_m:g} m, margin over standing {rec.far.margin:g}, smoothing {rec.smoothing}; "
+              f"runtime gate, {gate_note}; {args.minutes:g} min "
               f"per kind): " + ", ".join(f"{k} {v:.2f}" for k, v in fcr.items())
               + f" -> {verdict} the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
     figures["false_commands_per_10_min"] = fcr
+    figures["streaming"] = {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
+                            "margin": rec.far.margin, "gate": gate.model_dump()}  # fmt: skip
+    if not args.no_detection:
+        det = command_detection(rec, seed, args.clips_per_class, gate)
+        con.print(f"commands detected on held-out gesture clips ({args.clips_per_class} per command, "
+                  f"{LEAD_IN_S:g} s lead-in): " + ", ".join(f"{k} {v:.3f}" for k, v in det.items()))  # fmt: skip
+        figures["command_detection"] = det
 
     if not args.no_real:
         from models.gesture.real import NO_GESTURE, available, real_pairs

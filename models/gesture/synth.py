@@ -209,12 +209,17 @@ def _heading_offset(t: float, vals: dict[str, float]) -> float:
 
 
 def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id: int = 0,
-              perception: Perception | None = None, camera: Camera | None = None) -> Clip:
+              perception: Perception | None = None, camera: Camera | None = None,
+              standing_kind: str | None = None) -> Clip:  # fmt: skip
     """One perceived clip of class ``label`` performed by ``subject``.
 
     ``perception``/``camera`` fix the sensor (evaluation at default noise); by default both
-    are sampled per clip. Shape of ``frames``: (T, 17, 4), T = duration x 10 Hz.
+    are sampled per clip. ``standing_kind`` (one of :data:`STANDING_KINDS`, ``standing``
+    only) fixes the behaviour instead of drawing it with :data:`STANDING_WEIGHTS`.
+    Shape of ``frames``: (T, 17, 4), T = duration x 10 Hz.
     """
+    if standing_kind is not None and (label != "standing" or standing_kind not in STANDING_KINDS):
+        raise ValueError(f"standing_kind {standing_kind!r} needs label 'standing' and one of {STANDING_KINDS}")
     spec = GESTURES[label]
     cam_s, per_s = _camera_and_perception(rng)
     camera = camera or cam_s
@@ -263,7 +268,7 @@ def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id
     elif label == "standing":
         duration = float(rng.uniform(2.0, 5.0))
         times = np.arange(0.0, duration, dt)
-        kind = STANDING_KINDS[int(rng.choice(len(STANDING_KINDS), p=STANDING_WEIGHTS))]
+        kind = standing_kind or STANDING_KINDS[int(rng.choice(len(STANDING_KINDS), p=STANDING_WEIGHTS))]
         vals = {
             "t0": float(rng.uniform(0.0, duration - 0.8)), "dur": float(rng.uniform(0.8, 2.0)),
             "side": float(rng.choice([-1.0, 1.0])), "tempo": float(rng.uniform(0.5, 1.3)),
@@ -343,6 +348,7 @@ def build_windows(
     balance: bool = True,
     keep_windows: bool = False,
     stream_seconds: float = 0.0,
+    hard_negative_clips: int = 0,
 ) -> WindowSet:
     """Generate a balanced labelled window set, deterministic in ``(seed, split)``.
 
@@ -353,6 +359,8 @@ def build_windows(
     not all one label are left out). With ``balance`` every class keeps as many windows as
     the rarest one has, the idle classes :data:`IDLE_BALANCE` times that (standing covers
     the most behaviours, and idle windows are the hard negatives of every command).
+    ``hard_negative_clips`` adds, after balancing, that many ``standing`` clips of each
+    :data:`HARD_NEGATIVE_KINDS` behaviour (the look-alikes of commands; training only).
     """
     from models.gesture.features import arms_readable, window_features
 
@@ -416,7 +424,41 @@ def build_windows(
         sel = np.concatenate(sel_parts)
         f, y, s, d = f[sel], y[sel], s[sel], d[sel]
         w = w[sel] if w is not None else None
+    if hard_negative_clips > 0 and "standing" in index:
+        extra = _hard_negative_windows(hard_negative_clips, seed, stream, subjects, index["standing"], stride)
+        f, y, s, d = (np.concatenate([a, b]) for a, b in zip((f, y, s, d), extra[:4], strict=True))
+        w = np.concatenate([w, extra[4]]) if w is not None else None
     return WindowSet(f, y, s, d, tuple(classes), w)
+
+
+HARD_NEGATIVE_KINDS = ("head", "reach", "face")  # standing behaviours that look like commands
+
+
+def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Subject], standing: int,
+                           stride: int) -> tuple[np.ndarray, ...]:  # fmt: skip
+    """Readable windows of ``n`` standing clips per :data:`HARD_NEGATIVE_KINDS` behaviour,
+    random sensor per clip, from their own random stream ``[seed, stream, 5, kind, k]``.
+    Returns features (W, T, F), labels (W,), subject ids (W,), distances (W,) [m], windows."""
+    from models.gesture.features import arms_readable, window_features
+
+    feats, sids, dists, raws = [], [], [], []
+    for ki, kind in enumerate(HARD_NEGATIVE_KINDS):
+        for k in range(n):
+            rng = np.random.default_rng([seed, stream, 5, ki, k])
+            sid = int(rng.integers(0, len(subjects)))
+            windows, _ = clip_windows(make_clip("standing", rng, subjects[sid], sid, standing_kind=kind), stride)
+            if not len(windows):
+                continue
+            windows = windows[arms_readable(windows)]
+            if not len(windows):
+                continue
+            feats.append(window_features(windows).astype(np.float32))
+            sids.append(np.full(len(windows), sid))
+            with np.errstate(invalid="ignore"):
+                dists.append(np.nanmedian(np.linalg.norm(windows[:, :, 5:7, :2], axis=-1), axis=(1, 2)))
+            raws.append(windows.astype(np.float32))
+    f = np.concatenate(feats)
+    return f, np.full(len(f), standing), np.concatenate(sids), np.concatenate(dists), np.concatenate(raws)
 
 
 STREAM_KINDS = ("standing", "walking", "harvest")

@@ -29,6 +29,7 @@ from models.gesture.lstm import GestureLSTM, GestureModel, save_model
 from models.gesture.synth import WindowSet, build_windows
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[1] / "weights" / "gesture.pt"
+CARD_MINUTES = 10.0  # simulated minutes per idle stream kind for the card (as `agribot eval gesture`)
 
 
 @dataclass(frozen=True)
@@ -36,10 +37,11 @@ class TrainConfig:
     """Seed 002 §2.2.5 hyper-parameters (defaults) and our data sizes."""
 
     seed: int = 0
-    clips_per_class: int = 200
+    clips_per_class: int = 400
     subjects: int = 80
     stride: int = 2
     stream_seconds: float = 240.0  # idle/walk/harvest streams per subject group [s]
+    hard_negative_clips: int = 150  # extra standing clips per look-alike behaviour (head, reach, face)
     feature_set: str = "full"
     max_epochs: int = 500
     patience: int = 20  # early stopping [epochs]
@@ -135,6 +137,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--subjects", type=int, default=d.subjects)
     p.add_argument("--stream-seconds", type=float, default=d.stream_seconds,
                    help="seconds of each idle stream kind per group of 4 subjects")
+    p.add_argument("--hard-negatives", type=int, default=d.hard_negative_clips,
+                   help="extra standing clips per look-alike behaviour (hand to head/face, reach)")
     p.add_argument("--features", choices=sorted(FEATURE_SETS), default=d.feature_set)
     p.add_argument("--max-epochs", type=int, default=d.max_epochs)
     p.add_argument("--input-noise", type=float, default=d.input_noise,
@@ -144,6 +148,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="gesture classes (default: the whole registered vocabulary)")
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS)
     p.add_argument("--no-eval", action="store_true", help="skip the held-out evaluation for the card")
+    p.add_argument("--no-calibrate", action="store_true",
+                   help="skip the streaming calibration on training subjects (models/gesture/calibrate.py)")
+    p.add_argument("--calibrate-only", action="store_true",
+                   help="do not train: calibrate the weights at --out, store the result in them, rewrite the card")
+    p.add_argument("--card-only", action="store_true",
+                   help="do not train: re-measure the weights at --out and rewrite their model card")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -157,13 +167,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"unknown gesture classes {unknown}; known: {', '.join(GESTURES)}", file=sys.stderr)
         return 2
     config = TrainConfig(seed=args.seed, clips_per_class=args.clips_per_class, subjects=args.subjects,
-                         stream_seconds=args.stream_seconds, feature_set=args.features,
+                         stream_seconds=args.stream_seconds, hard_negative_clips=args.hard_negatives,
+                         feature_set=args.features,
                          max_epochs=args.max_epochs, threads=args.threads,
                          input_noise=args.input_noise)  # fmt: skip
+    if args.calibrate_only or args.card_only:
+        from models.gesture.evaluate import card_metrics
+        from models.gesture.lstm import load_model
+
+        model = load_model(args.out)
+        meta = model.meta
+        if args.calibrate_only:
+            meta = _calibrate(args.out, argv)
+        metrics = {} if args.no_eval else card_metrics(args.out, seed=int(meta["seed"]), minutes=CARD_MINUTES)
+        write_card(args.out.with_suffix(".md"), meta, load_model(args.out).classes, metrics)
+        print(f"wrote {args.out.with_suffix('.md')}")
+        return 0
     log = None if args.quiet else print
     t0 = time.perf_counter()
     data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
-                         config.stride, stream_seconds=config.stream_seconds)  # fmt: skip
+                         config.stride, stream_seconds=config.stream_seconds,
+                         hard_negative_clips=config.hard_negative_clips)  # fmt: skip
     gen_s = time.perf_counter() - t0
     print(f"generated {len(data.labels)} windows from {config.clips_per_class} clips/class "
           f"x {len(classes)} classes, {config.subjects} subjects in {gen_s:.1f} s")  # fmt: skip
@@ -188,14 +212,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     save_model(result.model, args.out)
     print(f"best epoch {result.best_epoch}/{len(result.history)}: val_loss {hist['val_loss']:.4f} "
           f"val_acc {hist['val_acc']:.4f}; wrote {args.out}")  # fmt: skip
+    if not args.no_calibrate:
+        meta = _calibrate(args.out, argv)
     metrics: dict[str, object] = {}
     if not args.no_eval:
         from models.gesture.evaluate import card_metrics
 
-        metrics = card_metrics(args.out, seed=config.seed, minutes=5.0)
+        metrics = card_metrics(args.out, seed=config.seed, minutes=CARD_MINUTES)
     write_card(args.out.with_suffix(".md"), meta, classes, metrics)
     print(f"wrote {args.out.with_suffix('.md')}")
     return 0
+
+
+def _calibrate(out: Path, argv: Sequence[str] | None) -> dict:
+    """Calibrate the streaming hysteresis of the weights at ``out`` on training subjects; store
+    it in their ``meta["streaming"]``; returns the new meta."""
+    from models.gesture.calibrate import calibrate
+    from models.gesture.lstm import load_model
+
+    t0 = time.perf_counter()
+    model = load_model(out)  # as the recogniser will read it (float32 statistics): --calibrate-only gives the same
+    streaming = calibrate(model, int(model.meta["seed"]), int(model.meta["config"]["subjects"]))
+    streaming["command"] = "agribot train gesture " + " ".join(argv if argv is not None else sys.argv[1:])
+    model.meta["streaming"] = streaming
+    save_model(model, out)
+    chosen = streaming["calibration"]["chosen"]  # type: ignore[index]
+    print(f"calibrated in {time.perf_counter() - t0:.0f} s: beyond {streaming['far_m']} m "
+          f"{streaming['far_agree']} agreeing windows, margin {streaming['margin']}: calibration false commands "
+          f"{chosen['false_per_10_min']:.2f}/10 min, detection {chosen['detection']:.3f}; wrote {out}")  # fmt: skip
+    return model.meta
 
 
 def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) -> None:
@@ -225,9 +270,13 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
         "±70°. Hard negatives in `standing`: hand to the face or head (scratching), reaching "
         "forward to a crate, turning on the spot, carrying, harvesting and loading; the released "
-        "tail of a gesture is `standing`.",
+        "tail of a gesture is `standing`."
+        + (f" Plus {cfg['hard_negative_clips']} extra `standing` clips each of a hand to the head, a hand to "
+           "the face and reaching forward (`--hard-negatives`, training only)."
+           if cfg.get("hard_negative_clips") else ""),
         f"- Validation (unseen training-split subjects): loss {meta['val_loss']:.4f}, "
         f"accuracy {meta['val_acc']:.4f}.",
+        *_streaming_lines(meta),
         "- Fist: 17 body joints cannot show a hand shape; a fist is the forearm raised in front "
         "and held still (seed 002 Fig. 7b). Holding something in front at chest height looks the same.",
         "",
@@ -237,10 +286,26 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         target = metrics["false_command_target_per_10_min"]
         lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
                   f"of standing/walking/harvesting {fc} (target <= {target}: "
-                  f"{'meets' if fc <= target else 'MISSES'}).", ""]  # fmt: skip
+                  f"{'meets' if fc <= target else 'MISSES'}); commands detected on held-out gesture clips "
+                  f"{metrics.get('command_detection', {}).get('all', float('nan'))}.", ""]  # fmt: skip
         lines += ["## Measured by `agribot eval gesture` (held-out synthetic subjects)", "",
                   "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
     path.write_text("\n".join(lines))
+
+
+def _streaming_lines(meta: dict) -> list[str]:
+    s = meta.get("streaming")
+    if not s:
+        return ["- Streaming: not calibrated (4 agreeing windows at every distance)."]
+    c = s["calibration"]
+    return [f"- Streaming (calibrated by `{s['command'].strip()}`, `models/gesture/calibrate.py`, on training "
+            f"subjects only: {c['streams_per_kind']} x {c['seconds']:g} s streams per kind and "
+            f"{c['clips_per_class']} clips per command): beyond {s['far_m']:g} m a label needs {s['far_agree']} "
+            f"agreeing windows (4 nearer), a window votes `standing` unless its top class beats `standing` by "
+            f"{s['margin']:g} in probability; "
+            f"calibration false commands {c['plain']['false_per_10_min']:.2f} -> "
+            f"{c['chosen']['false_per_10_min']:.2f} per 10 min, detection {c['plain']['detection']:.3f} -> "
+            f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g})."]
 
 
 if __name__ == "__main__":

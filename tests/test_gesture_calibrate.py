@@ -1,0 +1,76 @@
+"""Streaming calibration: distance-dependent hysteresis and margin, chosen on training subjects."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agribot.recognisers.gesture import (
+    DEFAULT_WEIGHTS,
+    FarHysteresis,
+    LabelHysteresis,
+    NeuralGestureRecogniser,
+    window_distance,
+)
+from models.gesture.calibrate import (
+    DETECTION_BUDGET,
+    FAR_AGREE_GRID,
+    FAR_GRID_M,
+    MARGIN_GRID,
+    calibrate,
+)
+from models.gesture.lstm import load_model
+
+STANDING, WAVE = 1, 0
+P_WAVE = np.array([0.9, 0.1])
+P_UNSURE = np.array([0.55, 0.45])  # a wave only 0.1 above standing
+
+
+def test_far_windows_need_the_longer_agreement() -> None:
+    h = LabelHysteresis(agree=2, far=FarHysteresis(far_m=6.0, far_agree=5), idle=STANDING)
+    assert [h.step(P_WAVE, 3.0) for _ in range(2)] == [None, WAVE]  # near: 2 windows
+    h = LabelHysteresis(agree=2, far=FarHysteresis(far_m=6.0, far_agree=5), idle=STANDING)
+    assert [h.step(P_WAVE, 9.0) for _ in range(5)] == [None] * 4 + [WAVE]  # far: 5 windows
+    assert h.step(None) is None and h.stable is None  # an unreadable window restarts it
+
+
+def test_a_window_not_clearly_above_standing_votes_standing() -> None:
+    h = LabelHysteresis(agree=2, far=FarHysteresis(margin=0.3), idle=STANDING)
+    assert [h.step(P_UNSURE, 2.0) for _ in range(3)] == [None, STANDING, STANDING]
+    plain = LabelHysteresis(agree=2, idle=STANDING)
+    assert [plain.step(P_UNSURE, 2.0) for _ in range(2)] == [None, WAVE]
+
+
+def test_window_distance_is_the_median_shoulder_range() -> None:
+    w = np.zeros((2, 10, 17, 4))
+    w[..., 3] = 1.0
+    w[0, :, 5:7, 0] = 4.0  # shoulders 4 m ahead
+    w[1, :, 5:7, 3] = 0.0  # shoulders never seen
+    d = window_distance(w)
+    assert d[0] == pytest.approx(4.0) and math.isnan(d[1])
+
+
+def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:
+    meta = load_model(DEFAULT_WEIGHTS).meta
+    rec = NeuralGestureRecogniser()
+    assert rec.far == FarHysteresis.from_meta(meta)
+    if "streaming" in meta:
+        s = meta["streaming"]
+        assert (rec.far.far_m, rec.far.far_agree, rec.far.margin) == (s["far_m"], s["far_agree"], s["margin"])
+    with pytest.raises(ValueError, match="far_agree"):
+        NeuralGestureRecogniser(far=FarHysteresis(6.0, 99))
+
+
+def test_calibration_keeps_detection_within_budget_and_is_deterministic() -> None:
+    model = load_model(DEFAULT_WEIGHTS)
+    a = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2)
+    b = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2)
+    assert a == b
+    cal = a["calibration"]
+    assert len(cal["grid"]) == len(FAR_GRID_M) * len(FAR_AGREE_GRID) * len(MARGIN_GRID)
+    chosen, plain = cal["chosen"], cal["plain"]
+    assert plain["detection"] - chosen["detection"] <= DETECTION_BUDGET + 1e-9
+    assert chosen["false_per_10_min"] <= plain["false_per_10_min"]
+    assert (a["far_m"], a["far_agree"], a["margin"]) == (chosen["far_m"], chosen["far_agree"], chosen["margin"])
