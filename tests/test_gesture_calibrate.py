@@ -19,6 +19,9 @@ from models.gesture.calibrate import (
     FAR_AGREE_GRID,
     FAR_GRID_M,
     MARGIN_GRID,
+    VERY_FAR_AGREE_GRID,
+    VERY_FAR_BUDGET,
+    VERY_FAR_GRID_M,
     calibrate,
 )
 from models.gesture.lstm import load_model
@@ -34,6 +37,16 @@ def test_far_windows_need_the_longer_agreement() -> None:
     h = LabelHysteresis(agree=2, far=FarHysteresis(far_m=6.0, far_agree=5), idle=STANDING)
     assert [h.step(P_WAVE, 9.0) for _ in range(5)] == [None] * 4 + [WAVE]  # far: 5 windows
     assert h.step(None) is None and h.stable is None  # an unreadable window restarts it
+
+
+def test_very_far_windows_need_the_longest_agreement() -> None:
+    far = FarHysteresis(far_m=6.0, far_agree=3, very_far_m=8.5, very_far_agree=6)
+    assert [far.agree_at(d, 2) for d in (3.0, 7.0, 8.5, 9.0)] == [2, 3, 3, 6]
+    h = LabelHysteresis(agree=2, far=far, idle=STANDING)
+    assert [h.step(P_WAVE, 9.0) for _ in range(6)] == [None] * 5 + [WAVE]
+    h = LabelHysteresis(agree=2, far=far, idle=STANDING)
+    assert [h.step(P_WAVE, 7.0) for _ in range(3)] == [None] * 2 + [WAVE]
+    assert FarHysteresis.from_meta({"streaming": {"far_m": 6.0, "far_agree": 3}}).very_far_m == math.inf
 
 
 def test_a_window_not_clearly_above_standing_votes_standing() -> None:
@@ -59,6 +72,8 @@ def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:
     if "streaming" in meta:
         s = meta["streaming"]
         assert (rec.far.far_m, rec.far.far_agree, rec.far.margin) == (s["far_m"], s["far_agree"], s["margin"])
+        assert (rec.far.very_far_m, rec.far.very_far_agree) == (s.get("very_far_m", math.inf),
+                                                                s.get("very_far_agree", rec.agree))  # fmt: skip
     with pytest.raises(ValueError, match="far_agree"):
         NeuralGestureRecogniser(far=FarHysteresis(6.0, 99))
 
@@ -70,7 +85,10 @@ def test_calibration_keeps_detection_within_budget_and_is_deterministic() -> Non
     assert a == b
     cal = a["calibration"]
     assert len(cal["grid"]) == len(FAR_GRID_M) * len(FAR_AGREE_GRID) * len(MARGIN_GRID)
-    chosen, plain = cal["chosen"], cal["plain"]
-    assert plain["detection"] - chosen["detection"] <= DETECTION_BUDGET + 1e-9
-    assert chosen["false_per_10_min"] <= plain["false_per_10_min"]
-    assert (a["far_m"], a["far_agree"], a["margin"]) == (chosen["far_m"], chosen["far_agree"], chosen["margin"])
+    assert len(cal["very_far_grid"]) == 1 + len(VERY_FAR_GRID_M) * len(VERY_FAR_AGREE_GRID)
+    chosen, stage1, plain = cal["chosen"], cal["stage1"], cal["plain"]
+    assert plain["detection"] - stage1["detection"] <= DETECTION_BUDGET + 1e-9
+    assert stage1["detection"] - chosen["detection"] <= VERY_FAR_BUDGET + 1e-9
+    assert chosen["false_per_10_min"] <= stage1["false_per_10_min"] <= plain["false_per_10_min"]
+    assert (a["far_m"], a["far_agree"], a["margin"]) == (stage1["far_m"], stage1["far_agree"], stage1["margin"])
+    assert (a["very_far_m"], a["very_far_agree"]) == (chosen["very_far_m"], chosen["very_far_agree"])

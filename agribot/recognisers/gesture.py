@@ -46,7 +46,7 @@ DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "
 HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
 SMOOTHING = 1  # windows averaged per estimate (measured by `agribot eval gesture`)
 AGREE = 4  # consecutive windows that must agree before the label changes (hysteresis)
-MAX_AGREE = 16  # the longest hysteresis [windows]
+MAX_AGREE = 20  # the longest hysteresis [windows] (2 s)
 _EPS = 1e-6
 
 
@@ -58,22 +58,34 @@ class FarHysteresis:
     windows instead of ``agree``, where a person is a few pixels of arm and a hand to the
     head looks like a raise. ``far_agree == agree`` or ``far_m = inf``: no change. At every
     distance, a window whose most probable class beats ``standing`` by less than ``margin``
-    (probability) votes ``standing``. ``FarHysteresis()``: the plain 4-window hysteresis."""
+    (probability) votes ``standing``. A second, farther tier: beyond ``very_far_m`` [m] a label
+    needs ``very_far_agree`` windows (default: none). ``FarHysteresis()``: the plain 4-window
+    hysteresis."""
 
     far_m: float = math.inf
     far_agree: int = AGREE
     margin: float = 0.0  # a window whose top class leads ``standing`` by less votes for ``standing``
+    very_far_m: float = math.inf
+    very_far_agree: int = AGREE
+
+    def agree_at(self, distance: float, agree: int = AGREE) -> int:
+        """Agreeing windows a new label needs at ``distance`` [m] (``agree`` when near)."""
+        if distance > self.very_far_m:
+            return self.very_far_agree
+        return self.far_agree if distance > self.far_m else agree
 
     @classmethod
     def from_meta(cls, meta: dict) -> FarHysteresis:
         s = meta.get("streaming", {})
-        return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)))
+        return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)),
+                   float(s.get("very_far_m", math.inf)), int(s.get("very_far_agree", AGREE)))  # fmt: skip
 
 
 class LabelHysteresis:
     """One person's label filter: the reported class changes only once the last ``k``
     consecutive windows' arg-max class is the new one, ``k = agree`` for windows at most
-    ``far.far_m`` away and ``far.far_agree`` beyond. :meth:`step` takes a window's class
+    ``far.far_m`` away, ``far.far_agree`` beyond and ``far.very_far_agree`` beyond
+    ``far.very_far_m`` (:meth:`FarHysteresis.agree_at`). :meth:`step` takes a window's class
     probabilities (C,) and distance [m] (None: no readable window, which restarts it) and
     returns the stable class index (None before the first agreement)."""
 
@@ -96,7 +108,7 @@ class LabelHysteresis:
         if self.idle is not None and top != self.idle and p[top] - p[self.idle] < self.far.margin:
             top = self.idle  # not clearly more than standing: a look-alike, not a signal
         self._tops.append(top)
-        k = self.far.far_agree if distance > self.far.far_m else self.agree
+        k = self.far.agree_at(distance, self.agree)
         last = list(self._tops)[-k:]
         if len(last) == k and len(set(last)) == 1:
             self.stable = last[0]
@@ -154,7 +166,8 @@ class NeuralGestureRecogniser:
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         self.model: GestureModel = load_model(self.weights, known_classes=set(GESTURES))
         self.far = far or FarHysteresis.from_meta(self.model.meta)
-        for name, k in (("agree", agree), ("far_agree", self.far.far_agree)):
+        for name, k in (("agree", agree), ("far_agree", self.far.far_agree),
+                        ("very_far_agree", self.far.very_far_agree)):  # fmt: skip
             if not 1 <= k <= MAX_AGREE:
                 raise ValueError(f"{name} must be 1-{MAX_AGREE} windows, got {k}")
         self.classes = self.model.classes

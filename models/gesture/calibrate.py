@@ -3,9 +3,9 @@
 Far from the robot a person's arm is a few pixels and a hand to the head or a reach for a
 crate is read, confidently, as a raise, a wave or "come": a confidence threshold does not
 remove those false commands, a longer agreement does. This step picks
-:class:`agribot.recognisers.gesture.FarHysteresis` (``far_m`` [m], ``far_agree`` windows)
-and the margin by which a window's top class must beat ``standing`` (else it votes ``standing``)
-from a grid:
+:class:`agribot.recognisers.gesture.FarHysteresis` (``far_m`` [m], ``far_agree`` windows),
+the margin by which a window's top class must beat ``standing`` (else it votes ``standing``)
+and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
 
 1. calibration streams: :func:`models.gesture.synth.idle_stream` of every kind
    (standing, walking, harvest), ``streams`` per kind of ``seconds`` each, people from the
@@ -16,9 +16,14 @@ from a grid:
 3. every window's class probabilities and distance are computed once, then each grid point
    is replayed through the recogniser's own :class:`LabelHysteresis` and the runtime's
    :class:`agribot.commands.CommandGateFilter` (mission defaults);
-4. the chosen point has the fewest false commands per 10 calibration minutes among those
-   that lose at most ``DETECTION_BUDGET`` of the clips' command detection against the plain
-   hysteresis (ties: more detection, then the shorter hysteresis).
+4. stage 1: the chosen (``far_m``, ``far_agree``, margin) has the fewest false commands per 10
+   calibration minutes among the points that lose at most ``DETECTION_BUDGET`` of the clips'
+   command detection against the plain hysteresis (ties: more detection, then the shorter
+   hysteresis);
+5. stage 2: on top of it, the very-far tier (or none) with the fewest false commands among
+   those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point (ties alike).
+   A standing worker stays where she is for minutes, so a far one sends her look-alikes at the
+   far range all that time: the farthest range gets its own, small detection budget.
 
 Deterministic for a seed. Run by ``agribot train gesture`` (result stored in the weights'
 ``meta["streaming"]``), or alone on existing weights: ``agribot train gesture --calibrate-only``.
@@ -42,9 +47,14 @@ from models.gesture.lstm import GestureModel, StreamingClassifier
 from models.gesture.synth import SPLIT_STREAMS, STREAM_KINDS, idle_stream, make_clip, sample_subject
 
 DETECTION_BUDGET = 0.04  # largest accepted loss of command detection (share of clips)
+VERY_FAR_BUDGET = 0.02  # further loss accepted for the very-far tier (stage 2)
+STREAMS_PER_KIND = 64  # calibration idle streams per kind (x SECONDS: 128 min per kind)
+SECONDS = 120.0  # [s] per calibration stream
 FAR_GRID_M = (6.0, 7.0, 8.0)
 FAR_AGREE_GRID = (AGREE, 6, 8, 10, 12, 14, 16)
 MARGIN_GRID = (0.0, 0.3, 0.5, 0.7, 0.9)  # p(top) - p(standing) a window needs to vote for a gesture
+VERY_FAR_GRID_M = (8.0, 8.5, 9.0)
+VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
 LEAD_IN_S = 1.0  # [s] a clip's first frame held before it
 
 
@@ -69,8 +79,8 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     return Recorded(p, window_distance(w), label)
 
 
-def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = 16,
-                          seconds: float = 120.0, clips: int = 40) -> list[Recorded]:  # fmt: skip
+def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
+                          seconds: float = SECONDS, clips: int = 40) -> list[Recorded]:  # fmt: skip
     """The calibration streams and clips (training subjects only), classified once."""
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
@@ -128,24 +138,40 @@ def score(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis,
             "wrong_command": wrong / max(n, 1), "minutes": minutes, "clips": n}  # fmt: skip
 
 
-def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = 16, seconds: float = 120.0,
-              clips: int = 40) -> dict[str, object]:  # fmt: skip
-    """Choose ``far_m``/``far_agree`` (module docstring); returns them with the grid's scores,
-    ready for ``meta["streaming"]``."""
+def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis) -> dict[str, float]:
+    """One grid point: its parameters and scores (rounded, as stored)."""
+    r = score(seqs, classes, far)
+    return {"far_m": far.far_m, "far_agree": far.far_agree, "margin": far.margin, "very_far_m": far.very_far_m,
+            "very_far_agree": far.very_far_agree, **{q: round(v, 4) for q, v in r.items()}}  # fmt: skip
+
+
+def _fewest_false(points: list[dict[str, float]], floor: float) -> dict[str, float]:
+    """The point with detection >= ``floor`` and the fewest false commands (ties: more detection,
+    then the shorter hysteresis, the smaller margin, the farther tiers)."""
+    ok = [g for g in points if g["detection"] >= floor - 1e-9]
+    return min(ok, key=lambda g: (g["false_per_10_min"], -g["detection"], g["very_far_agree"], g["far_agree"],
+                                  g["margin"], -g["very_far_m"], -g["far_m"]))  # fmt: skip
+
+
+def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
+              seconds: float = SECONDS, clips: int = 40) -> dict[str, object]:  # fmt: skip
+    """Choose ``far_m``/``far_agree``/``margin``, then ``very_far_m``/``very_far_agree``
+    (module docstring); returns them with the grids' scores, ready for ``meta["streaming"]``."""
     seqs = calibration_sequences(model, seed, n_subjects, streams, seconds, clips)
-    plain = score(seqs, model.classes, FarHysteresis(math.inf, AGREE))
-    grid = []
-    for far_m in FAR_GRID_M:
-        for k in FAR_AGREE_GRID:
-            for margin in MARGIN_GRID:
-                r = score(seqs, model.classes, FarHysteresis(far_m, k, margin))
-                grid.append({"far_m": far_m, "far_agree": k, "margin": margin,
-                             **{q: round(v, 4) for q, v in r.items()}})  # fmt: skip
-    ok = [g for g in grid if plain["detection"] - g["detection"] <= DETECTION_BUDGET + 1e-9]
-    best = min(ok, key=lambda g: (g["false_per_10_min"], -g["detection"], g["far_agree"], g["margin"], -g["far_m"]))
+    classes = model.classes
+    plain = score(seqs, classes, FarHysteresis(math.inf, AGREE))
+    grid = [_point(seqs, classes, FarHysteresis(far_m, k, margin))
+            for far_m in FAR_GRID_M for k in FAR_AGREE_GRID for margin in MARGIN_GRID]  # fmt: skip
+    stage1 = _fewest_false(grid, plain["detection"] - DETECTION_BUDGET)
+    near = FarHysteresis(stage1["far_m"], int(stage1["far_agree"]), stage1["margin"])
+    very_far = [stage1] + [_point(seqs, classes, FarHysteresis(near.far_m, near.far_agree, near.margin, vm, k))
+                           for vm in VERY_FAR_GRID_M for k in VERY_FAR_AGREE_GRID]  # fmt: skip
+    best = _fewest_false(very_far, stage1["detection"] - VERY_FAR_BUDGET)
     return {
         "far_m": best["far_m"], "far_agree": best["far_agree"], "margin": best["margin"],
+        "very_far_m": best["very_far_m"], "very_far_agree": best["very_far_agree"],
         "calibration": {"seed": seed, "streams_per_kind": streams, "seconds": seconds, "clips_per_class": clips,
-                        "detection_budget": DETECTION_BUDGET, "plain": {q: round(v, 4) for q, v in plain.items()},
-                        "chosen": best, "grid": grid},
+                        "detection_budget": DETECTION_BUDGET, "very_far_budget": VERY_FAR_BUDGET,
+                        "plain": {q: round(v, 4) for q, v in plain.items()}, "stage1": stage1,
+                        "chosen": best, "grid": grid, "very_far_grid": very_far},
     }  # fmt: skip

@@ -155,6 +155,7 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "false_command_target_per_10_min": TARGET_FALSE_PER_10_MIN,
         "command_detection": {k: round(v, 3) for k, v in det.items()},
         "streaming": {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
+                      "very_far_m": rec.far.very_far_m, "very_far_agree": rec.far.very_far_agree,
                       "margin": rec.far.margin, "smoothing_windows": rec.smoothing, "backend": rec.backend,
                       "gate": CommandGate().model_dump()},
     }
@@ -264,12 +265,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     verdict = "meets" if fcr["all"] <= TARGET_FALSE_PER_10_MIN else "MISSES"
     gate_note = "mission defaults" if not gate_args else ", ".join(f"{k} {v:g}" for k, v in gate_args.items())
     con.print(f"false commands per 10 simulated min (recogniser agree {rec.agree}, {rec.far.far_agree} beyond "
-              f"{rec.far.far_m:g} m, margin over standing {rec.far.margin:g}, smoothing {rec.smoothing}; "
+              f"{rec.far.far_m:g} m, {rec.far.very_far_agree} beyond {rec.far.very_far_m:g} m, "
+              f"margin over standing {rec.far.margin:g}, smoothing {rec.smoothing}; "
               f"runtime gate, {gate_note}; {args.minutes:g} min "
               f"per kind): " + ", ".join(f"{k} {v:.2f}" for k, v in fcr.items())
               + f" -> {verdict} the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
     figures["false_commands_per_10_min"] = fcr
     figures["streaming"] = {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
+                            "very_far_m": rec.far.very_far_m, "very_far_agree": rec.far.very_far_agree,
                             "margin": rec.far.margin, "gate": gate.model_dump()}  # fmt: skip
     if not args.no_detection:
         det = command_detection(rec, seed, args.clips_per_class, gate)

@@ -12,6 +12,7 @@ import argparse
 import copy
 import datetime as dt
 import json
+import math
 import platform
 import sys
 import time
@@ -293,6 +294,12 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
     path.write_text("\n".join(lines))
 
 
+def _very_far_words(s: dict) -> str:
+    """The calibrated very-far tier in words ("" when none)."""
+    vm = float(s.get("very_far_m", math.inf))
+    return f" and beyond {vm:g} m {s['very_far_agree']}" if math.isfinite(vm) else ""
+
+
 def _streaming_lines(meta: dict) -> list[str]:
     s = meta.get("streaming")
     if not s:
@@ -301,11 +308,13 @@ def _streaming_lines(meta: dict) -> list[str]:
     return [f"- Streaming (calibrated by `{s['command'].strip()}`, `models/gesture/calibrate.py`, on training "
             f"subjects only: {c['streams_per_kind']} x {c['seconds']:g} s streams per kind and "
             f"{c['clips_per_class']} clips per command): beyond {s['far_m']:g} m a label needs {s['far_agree']} "
-            f"agreeing windows (4 nearer), a window votes `standing` unless its top class beats `standing` by "
+            f"agreeing windows (4 nearer){_very_far_words(s)}, a window votes `standing` unless its top class "
+            f"beats `standing` by "
             f"{s['margin']:g} in probability; "
             f"calibration false commands {c['plain']['false_per_10_min']:.2f} -> "
             f"{c['chosen']['false_per_10_min']:.2f} per 10 min, detection {c['plain']['detection']:.3f} -> "
-            f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g})."]
+            f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g}"
+            + (f", plus {c['very_far_budget']:g} for the very-far tier" if "very_far_budget" in c else "") + ")."]
 
 
 if __name__ == "__main__":
