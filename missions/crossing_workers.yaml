@@ -40,7 +40,6 @@ workers:
       - {walk_to: [17.45, 0.5], speed: 1.0}            # along the next furrow, behind a row
       - {walk_to: [17.45, 9.5], speed: 0.9}            # second crossing, just beyond her
       - {stand: 10}
-recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 8}
   - {mode: follow, at: 12}

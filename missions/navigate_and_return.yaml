@@ -31,7 +31,6 @@ workers:
       - {turn: robot}
       - {at: 55, gesture: right_fist}        # return to where navigation began
       - {stand: 60}
-recognisers: {activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

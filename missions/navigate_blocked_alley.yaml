@@ -39,7 +39,6 @@ workers:
       - {walk_to: [27.0, 10.0], speed: 1.0}        # moves on, deeper into the alley
       - {turn: 180}
       - {stand: 60}
-recognisers: {activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 15}

@@ -34,7 +34,6 @@ workers:
     script:
       - {at: 12, walk_to: [15.0, 15.5], speed: 1.0}   # crosses the robot's path
       - {stand: 60}
-recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

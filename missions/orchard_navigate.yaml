@@ -29,7 +29,6 @@ workers:
       - {walk_to: [16.5, 0.4], speed: 0.8}   # steps out of the way
       - {walk_to: [26.0, 0.4], speed: 0.8}   # ... and round behind the robot
       - {stand: 90}
-recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}

@@ -34,7 +34,6 @@ workers:
       - {at: 20, gesture: left_hand_come}    # follow her instead
       - {walk_to: [8.5, 16.0], speed: 0.6}
       - {stand: 15}
-recognisers: {gesture: neural, activity: oracle}
 expect:
   - {locked: ana, at: 5}
   - {mode: locked, at: 10}
