@@ -39,12 +39,12 @@ import numpy as np
 
 from agribot.commands import CommandGateFilter
 from agribot.gestures import default_command_map
-from agribot.mission import Camera, CommandGate, Perception
+from agribot.mission import CommandGate
 from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.synth import SPLIT_STREAMS, STREAM_KINDS, idle_stream, make_clip, sample_subject
+from models.gesture.synth import SPLIT_STREAMS, STREAM_KINDS, command_clip_frames, idle_stream, sample_subject
 
 DETECTION_BUDGET = 0.04  # largest accepted loss of command detection (share of clips)
 VERY_FAR_BUDGET = 0.02  # further loss accepted for the very-far tier (stage 2)
@@ -55,7 +55,6 @@ FAR_AGREE_GRID = (AGREE, 6, 8, 10, 12, 14, 16)
 MARGIN_GRID = (0.0, 0.3, 0.5, 0.7, 0.9)  # p(top) - p(standing) a window needs to vote for a gesture
 VERY_FAR_GRID_M = (8.0, 8.5, 9.0)
 VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
-LEAD_IN_S = 1.0  # [s] a clip's first frame held before it
 
 
 @dataclass(frozen=True)
@@ -92,15 +91,11 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
             _, frames, _ = idle_stream(kind, seconds, rng, subjects[int(rng.integers(0, n_subjects))])
             out.append(_windows(clf, n_classes, frames, None))
     cmap = default_command_map()
-    lead = round(LEAD_IN_S * RATE_HZ)
     for ci, label in enumerate(model.classes):
         if label not in cmap:
             continue
         for k in range(clips):
-            rng = np.random.default_rng([seed, stream, 7, ci, k])
-            sid = int(rng.integers(0, n_subjects))
-            clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera())
-            frames = np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
+            frames = command_clip_frames(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects)
             out.append(_windows(clf, n_classes, frames, label))
     return out
 

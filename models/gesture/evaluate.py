@@ -37,7 +37,7 @@ from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
 from models.gesture.baselines import BASELINES, flatten, make_baseline
 from models.gesture.features import FEATURE_SETS
 from models.gesture.lstm import load_model
-from models.gesture.synth import STREAM_KINDS, build_windows, idle_stream, sample_subject
+from models.gesture.synth import LEAD_IN_S, STREAM_KINDS, build_windows, idle_stream, sample_subject
 
 SEED_002_TABLE_2 = {  # precision, recall, F1 as published (seed 002 Table 2)
     "LR": (0.866, 0.863, 0.862), "LDA": (0.9135, 0.883, 0.879), "KNN": (0.871, 0.842, 0.838),
@@ -86,7 +86,6 @@ def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed
     return out
 
 
-LEAD_IN_S = 1.0  # [s] the clip's first frame held before it, so a full window exists at the onset
 
 
 def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_class: int = 40,
@@ -97,23 +96,19 @@ def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_
     Each clip (idle -> gesture held 0.8-3 s -> idle) is streamed through ``recogniser`` and
     :class:`CommandGateFilter` after a ``LEAD_IN_S`` lead-in (its first frame repeated).
     """
-    from models.gesture.synth import SPLIT_STREAMS, make_clip
+    from models.gesture.synth import SPLIT_STREAMS, command_clip_frames
 
     gate = gate or CommandGate()
     cmap = default_command_map()
     stream = SPLIT_STREAMS["test"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
-    lead = round(LEAD_IN_S * 10)
     hits: dict[str, list[bool]] = {}
     wrong = 0
     for ci, label in enumerate(recogniser.classes):
         if label not in cmap:
             continue
         for k in range(clips_per_class):
-            rng = np.random.default_rng([seed, stream, 11, ci, k])
-            sid = int(rng.integers(0, n_subjects))
-            clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera())
-            frames = np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
+            frames = command_clip_frames(label, np.random.default_rng([seed, stream, 11, ci, k]), subjects)
             times = np.arange(len(frames)) / 10.0
             tid = 2000 + ci * clips_per_class + k
             ests = [recogniser.update(tid, float(t), f) for t, f in zip(times, frames, strict=True)]

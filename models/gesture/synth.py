@@ -334,6 +334,17 @@ class WindowSet:
 
 
 SPLIT_STREAMS = {"train": 1, "test": 2}
+LEAD_IN_S = 1.0  # [s] a command clip's first frame held before it, so a full window exists at the onset
+
+
+def command_clip_frames(label: str, rng: np.random.Generator, subjects: Sequence[Subject]) -> np.ndarray:
+    """A clip of ``label`` by one of ``subjects`` (drawn from ``rng``) at the default sensor, after a
+    ``LEAD_IN_S`` lead-in of its first frame: (T, 17, 4) at ``RATE_HZ``, as the detection figures of
+    calibration and evaluation stream it."""
+    sid = int(rng.integers(0, len(subjects)))
+    clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera())
+    lead = round(LEAD_IN_S * RATE_HZ)
+    return np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
 
 
 def build_windows(
