@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -347,6 +347,37 @@ def command_clip_frames(label: str, rng: np.random.Generator, subjects: Sequence
     return np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
 
 
+@dataclass
+class _WindowParts:
+    """Readable windows collected clip by clip: features, class indices, subject ids, distances, windows."""
+
+    keep_windows: bool = False
+    feats: list[np.ndarray] = field(default_factory=list)
+    ys: list[np.ndarray] = field(default_factory=list)
+    sids: list[np.ndarray] = field(default_factory=list)
+    dists: list[np.ndarray] = field(default_factory=list)
+    raws: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, windows: np.ndarray, ys: np.ndarray, sid: int) -> None:
+        """Add ``windows`` (W, T, 17, 4) with class indices ``ys`` (W,) of subject ``sid``; the caller
+        has dropped unreadable ones. Distance: median horizontal shoulder distance [m] per window."""
+        from models.gesture.features import window_features
+
+        self.feats.append(window_features(windows).astype(np.float32))
+        self.ys.append(ys)
+        self.sids.append(np.full(len(windows), sid))
+        with np.errstate(invalid="ignore"):
+            self.dists.append(np.nanmedian(np.linalg.norm(windows[:, :, 5:7, :2], axis=-1), axis=(1, 2)))
+        if self.keep_windows:
+            self.raws.append(windows.astype(np.float32))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Features, labels, subject ids, distances, windows (None unless kept), concatenated."""
+        cat = np.concatenate
+        raws = cat(self.raws) if self.keep_windows else None
+        return cat(self.feats), cat(self.ys), cat(self.sids), cat(self.dists), raws
+
+
 def build_windows(
     classes: Sequence[str],
     clips_per_class: int,
@@ -373,12 +404,12 @@ def build_windows(
     ``hard_negative_clips`` adds, after balancing, that many ``standing`` clips of each
     :data:`HARD_NEGATIVE_KINDS` behaviour (the look-alikes of commands; training only).
     """
-    from models.gesture.features import arms_readable, window_features
+    from models.gesture.features import arms_readable
 
     stream = SPLIT_STREAMS[split]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     index = {c: i for i, c in enumerate(classes)}
-    feats, ys, sids, dists, raws = [], [], [], [], []
+    parts = _WindowParts(keep_windows)
     for ci, label in enumerate(classes):
         for k in range(clips_per_class):
             rng = np.random.default_rng([seed, stream, 1, ci, k])
@@ -390,15 +421,7 @@ def build_windows(
             keep = arms_readable(windows) & np.array([lab in index for lab in labels])
             if not keep.any():
                 continue
-            windows = windows[keep]
-            feats.append(window_features(windows).astype(np.float32))
-            ys.append(np.array([index[lab] for lab, k_ in zip(labels, keep, strict=True) if k_]))
-            sids.append(np.full(len(windows), sid))
-            with np.errstate(invalid="ignore"):
-                d = np.nanmedian(np.linalg.norm(windows[:, :, 5:7, :2], axis=-1), axis=(1, 2))
-            dists.append(d)
-            if keep_windows:
-                raws.append(windows.astype(np.float32))
+            parts.add(windows[keep], np.array([index[lab] for lab, k_ in zip(labels, keep, strict=True) if k_]), sid)
     if stream_seconds > 0:
         for ki, kind in enumerate(STREAM_KINDS):
             for g in range(max(1, n_subjects // 4)):
@@ -413,16 +436,8 @@ def build_windows(
                 keep = arms_readable(windows) & np.array([lab in index for lab in wl])
                 if not keep.any():
                     continue
-                windows = windows[keep]
-                feats.append(window_features(windows).astype(np.float32))
-                ys.append(np.array([index[lab] for lab, k_ in zip(wl, keep, strict=True) if k_]))
-                sids.append(np.full(len(windows), sid))
-                with np.errstate(invalid="ignore"):
-                    dists.append(np.nanmedian(np.linalg.norm(windows[:, :, 5:7, :2], axis=-1), axis=(1, 2)))
-                if keep_windows:
-                    raws.append(windows.astype(np.float32))
-    f, y, s, d = np.concatenate(feats), np.concatenate(ys), np.concatenate(sids), np.concatenate(dists)
-    w = np.concatenate(raws) if keep_windows else None
+                parts.add(windows[keep], np.array([index[lab] for lab, k_ in zip(wl, keep, strict=True) if k_]), sid)
+    f, y, s, d, w = parts.arrays()
     if balance:
         keep_rng = np.random.default_rng([seed, stream, 2])
         counts = np.bincount(y, minlength=len(classes))
@@ -450,9 +465,9 @@ def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Su
     """Readable windows of ``n`` standing clips per :data:`HARD_NEGATIVE_KINDS` behaviour,
     random sensor per clip, from their own random stream ``[seed, stream, 5, kind, k]``.
     Returns features (W, T, F), labels (W,), subject ids (W,), distances (W,) [m], windows."""
-    from models.gesture.features import arms_readable, window_features
+    from models.gesture.features import arms_readable
 
-    feats, sids, dists, raws = [], [], [], []
+    parts = _WindowParts(keep_windows=True)
     for ki, kind in enumerate(HARD_NEGATIVE_KINDS):
         for k in range(n):
             rng = np.random.default_rng([seed, stream, 5, ki, k])
@@ -461,15 +476,9 @@ def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Su
             if not len(windows):
                 continue
             windows = windows[arms_readable(windows)]
-            if not len(windows):
-                continue
-            feats.append(window_features(windows).astype(np.float32))
-            sids.append(np.full(len(windows), sid))
-            with np.errstate(invalid="ignore"):
-                dists.append(np.nanmedian(np.linalg.norm(windows[:, :, 5:7, :2], axis=-1), axis=(1, 2)))
-            raws.append(windows.astype(np.float32))
-    f = np.concatenate(feats)
-    return f, np.full(len(f), standing), np.concatenate(sids), np.concatenate(dists), np.concatenate(raws)
+            if len(windows):
+                parts.add(windows, np.full(len(windows), standing), sid)
+    return parts.arrays()
 
 
 STREAM_KINDS = ("standing", "walking", "harvest")
