@@ -1,7 +1,9 @@
 # Seed 002 scenario 2: the locked worker sends the robot to a predefined site by GPS
 # (right-hand wave), walks over, and unlocks it there (left-hand raise).
 # Locked and waiting (before setting off, on arrival) the robot turns in place to face her,
-# so both her arms are inside the camera image when she gestures.
+# so both her arms are inside the camera image when she gestures. Until 48 s the robot is still
+# turning and she is out of view or seems to move across it: a raise at 45 s went unseen
+# (the earlier shipped recogniser passed this mission only because it lost her track then).
 name: gps_navigate
 description: lock, navigate by GPS to a site, unlock on arrival
 seed: 5
@@ -27,7 +29,7 @@ workers:
       - {stand: 3}
       - {walk_to: [22, 9.0], speed: 0.9}
       - {turn: robot}
-      - {at: 45, gesture: left_hand_raise}      # unlock, once the robot has arrived and turned
+      - {at: 50, gesture: left_hand_raise}      # unlock, once the robot has arrived (41 s) and turned to her (48 s)
       - {stand: 30}
 expect:
   - {locked: ana, at: 5}

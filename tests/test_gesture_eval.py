@@ -79,3 +79,29 @@ def test_command_detection_counts_the_held_gesture_clips_whose_command_fires() -
     never = command_detection(rec, seed=0, clips_per_class=3, gate=CommandGate(hold=60.0, emergency_hold=60.0))
     assert shipped["all"] > 0.5 and set(shipped) >= {"left_hand_wave", "both_hands_wave", "wrong_command"}
     assert never["all"] == 0.0 and never["wrong_command"] == 0.0
+
+
+class _WavesOnceAt10s:
+    """A fake recogniser: every person waves (lock) from 10 s to 12 s, then stands."""
+
+    classes = ("left_hand_wave", "standing")
+
+    def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate:
+        return Estimate("left_hand_wave" if 10.0 <= t < 12.0 else "standing", 0.9, t)
+
+    def forget(self, track_id: int) -> None:
+        pass
+
+
+def test_false_commands_are_counted_per_person_with_their_distance() -> None:
+    from agribot.mission import CommandGate
+    from models.gesture.evaluate import false_command_rate
+
+    r = false_command_rate(_WavesOnceAt10s(), minutes=0.5, seed=1, gate=CommandGate(), streams=2)  # type: ignore[arg-type]
+    fired = r["fired"]
+    assert r["minutes"] == 3.0 and len(fired) == 6  # one per person: 3 kinds x 2 people
+    assert r["all"] == 10.0 * 6 / 3.0 and r["standing"] == r["walking"] == r["harvest"] == 20.0
+    assert sum(r["by_distance"].values()) == 6
+    assert sorted((kind, j) for kind, j, *_ in fired) == sorted((k, j) for k in ("standing", "walking", "harvest")
+                                                               for j in (0, 1))  # fmt: skip
+    assert all(10.2 <= t <= 10.6 and g == "left_hand_wave" and 0.5 < d < 12.0 for _, _, t, g, d in fired)

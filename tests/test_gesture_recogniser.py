@@ -221,8 +221,8 @@ def test_a_label_changes_only_after_agreeing_windows(recogniser: NeuralGestureRe
 
     def fake_many(feats: np.ndarray) -> np.ndarray:
         feats_seen.append(len(feats))
-        out = np.full((len(feats), len(rec.classes)), 0.01)
-        out[:, next(scripted)] = 0.9
+        out = np.full((len(feats), len(rec.classes)), 0.001)
+        out[:, next(scripted)] = 0.99  # beats ``standing`` by more than any calibrated margin
         return out
 
     rec._classify.many = fake_many  # type: ignore[method-assign]

@@ -51,9 +51,18 @@ def test_train_command_writes_weights_and_a_model_card(tmp_path: Path) -> None:
     assert model.classes == CLASSES
     assert model.meta["config"]["hard_negative_clips"] == 2
     card = out.with_suffix(".md").read_text()
+    assert str(out) not in card  # the card names the command that makes the weights, not where they went
     for needle in ("agribot train gesture", "left_fist", "seed 0", "Validation", "Trained:",
                    "2 extra `standing` clips"):  # fmt: skip
         assert needle in card
     out.with_suffix(".md").unlink()
     assert main(["--card-only", "--no-eval", "--out", str(out)]) == 0  # the card again, from the weights
     assert out.with_suffix(".md").read_text() == card
+
+
+def test_the_card_command_drops_only_the_flags_that_do_not_change_the_weights() -> None:
+    from models.gesture.train import reproducing_command
+
+    argv = ["--hard-negatives", "500", "--out", "/tmp/x.pt", "--no-eval", "--seed", "3", "--out=/y.pt", "--quiet"]
+    assert reproducing_command(argv) == "agribot train gesture --hard-negatives 500 --seed 3"
+    assert reproducing_command([]) == "agribot train gesture"

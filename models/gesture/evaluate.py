@@ -33,9 +33,9 @@ from agribot.commands import CommandGateFilter
 from agribot.gestures import default_command_map
 from agribot.mission import Camera, CommandGate, Perception
 from agribot.recognisers.base import Estimate
-from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
+from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser, window_distance
 from models.gesture.baselines import BASELINES, flatten, make_baseline
-from models.gesture.features import FEATURE_SETS
+from models.gesture.features import FEATURE_SETS, WINDOW_SAMPLES
 from models.gesture.lstm import load_model
 from models.gesture.synth import LEAD_IN_S, STREAM_KINDS, build_windows, idle_stream, sample_subject
 
@@ -65,27 +65,50 @@ def count_commands(estimates: Sequence[Estimate | None], times: Sequence[float],
     return fired
 
 
+FALSE_COMMAND_BANDS_M = ((0.0, 3.0), (3.0, 6.0), (6.0, 99.0))  # distance bands of the breakdown [m]
+STREAMS_PER_KIND = 4  # people per idle stream kind in the false-command count
+
+
 def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed: int,
-                       gate: CommandGate | None = None) -> dict[str, float]:  # fmt: skip
-    """False commands per 10 simulated minutes for each stream kind (and all together)."""
+                       gate: CommandGate | None = None,
+                       streams: int = STREAMS_PER_KIND) -> dict[str, object]:  # fmt: skip
+    """False commands per 10 simulated minutes for each stream kind (and all together).
+
+    Each kind (:data:`STREAM_KINDS`) is ``streams`` people (test-split draws, never used in
+    training or calibration) of ``minutes`` each: person ``j`` of kind ``i`` is
+    :func:`sample_subject` of ``[seed, 4, i]`` (j = 0) or ``[seed, 4, i, j]`` and their stream
+    ``[seed, 3, i]`` / ``[seed, 3, i, j]``. One person per kind is a noisy estimate: a worker
+    whose reach looks like "come" sends it every few minutes. Also returned: ``"fired"``, every
+    false command as (kind, person, time [s], gesture, distance [m]) and ``"by_distance"``, the
+    false commands in each :data:`FALSE_COMMAND_BANDS_M` band.
+    """
     gate = gate or CommandGate()
     cmap = default_command_map()
-    out: dict[str, float] = {}
-    total, total_min = 0, 0.0
+    out: dict[str, object] = {}
+    fired_all: list[tuple[str, int, float, str, float]] = []
     for i, kind in enumerate(STREAM_KINDS):
-        rng = np.random.default_rng([seed, 3, i])
-        subject = sample_subject(np.random.default_rng([seed, 4, i]))
-        times, frames, _ = idle_stream(kind, 60.0 * minutes, rng, subject)
-        recogniser.forget(1000 + i)
-        ests = [recogniser.update(1000 + i, float(t), f) for t, f in zip(times, frames, strict=True)]
-        n = len(count_commands(ests, list(times), cmap, gate))
-        out[kind] = 10.0 * n / minutes
-        total += n
-        total_min += minutes
-    out["all"] = 10.0 * total / total_min
+        n = 0
+        for j in range(streams):
+            key = [seed, i] if j == 0 else [seed, i, j]
+            rng = np.random.default_rng([key[0], 3, *key[1:]])
+            subject = sample_subject(np.random.default_rng([key[0], 4, *key[1:]]))
+            times, frames, _ = idle_stream(kind, 60.0 * minutes, rng, subject)
+            tid = 1000 + 100 * i + j
+            recogniser.forget(tid)
+            ests = [recogniser.update(tid, float(t), f) for t, f in zip(times, frames, strict=True)]
+            recogniser.forget(tid)
+            for t, g in count_commands(ests, list(times), cmap, gate):
+                k = round(t * 10.0)
+                d = float(window_distance(frames[None, max(0, k - WINDOW_SAMPLES + 1):k + 1])[0])
+                fired_all.append((kind, j, round(t, 1), g, round(d, 2)))
+                n += 1
+        out[kind] = 10.0 * n / (minutes * streams)
+    out["all"] = 10.0 * len(fired_all) / (minutes * streams * len(STREAM_KINDS))
+    out["minutes"] = minutes * streams * len(STREAM_KINDS)
+    out["by_distance"] = {_band_name(lo, hi): sum(_band(f[4]) == _band_name(lo, hi) for f in fired_all)
+                          for lo, hi in FALSE_COMMAND_BANDS_M}  # fmt: skip
+    out["fired"] = fired_all
     return out
-
-
 
 
 def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_class: int = 40,
@@ -145,8 +168,10 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "macro_recall": round(float(rc.mean()), 4),
         "macro_f1": round(float(f1.mean()), 4),
         "per_class_f1": {c: round(float(v), 4) for c, v in zip(model.classes, f1, strict=True)},
-        "false_commands_per_10_min": {k: round(v, 2) for k, v in fcr.items()},
-        "false_command_minutes_per_kind": minutes,
+        "false_commands_per_10_min": {k: round(float(fcr[k]), 2) for k in (*STREAM_KINDS, "all")},
+        "false_commands_by_distance": fcr["by_distance"],
+        "false_command_minutes_per_kind": minutes * STREAMS_PER_KIND,
+        "false_command_people_per_kind": STREAMS_PER_KIND,
         "false_command_target_per_10_min": TARGET_FALSE_PER_10_MIN,
         "command_detection": {k: round(v, 3) for k, v in det.items()},
         "streaming": {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
@@ -163,7 +188,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--clips-per-class", type=int, default=40, help="held-out test clips per class")
     p.add_argument("--train-clips-per-class", type=int, default=None,
                    help="baseline training clips per class (default: as the model was trained)")
-    p.add_argument("--minutes", type=float, default=10.0, help="simulated minutes per idle stream")
+    p.add_argument("--minutes", type=float, default=10.0, help="simulated minutes per idle stream (person)")
+    p.add_argument("--streams", type=int, default=STREAMS_PER_KIND,
+                   help="people (idle streams) per kind: standing, walking, harvest")
     p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA)")
     p.add_argument("--agree", type=int, default=None, help="recogniser hysteresis windows (default: the shipped)")
     p.add_argument("--hold", type=float, default=None, help="command gate hold [s] (default: mission default)")
@@ -256,15 +283,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     rec = NeuralGestureRecogniser(args.weights, **({"agree": args.agree} if args.agree else {}))
     gate_args = {k: v for k, v in (("hold", args.hold), ("min_confidence", args.min_confidence)) if v is not None}
     gate = CommandGate(**gate_args)
-    fcr = false_command_rate(rec, args.minutes, seed, gate)
-    verdict = "meets" if fcr["all"] <= TARGET_FALSE_PER_10_MIN else "MISSES"
+    fcr = false_command_rate(rec, args.minutes, seed, gate, args.streams)
+    rates = {k: float(fcr[k]) for k in (*STREAM_KINDS, "all")}  # type: ignore[arg-type]
+    verdict = "meets" if rates["all"] <= TARGET_FALSE_PER_10_MIN else "MISSES"
     gate_note = "mission defaults" if not gate_args else ", ".join(f"{k} {v:g}" for k, v in gate_args.items())
-    con.print(f"false commands per 10 simulated min (recogniser agree {rec.agree}, {rec.far.far_agree} beyond "
-              f"{rec.far.far_m:g} m, {rec.far.very_far_agree} beyond {rec.far.very_far_m:g} m, "
-              f"margin over standing {rec.far.margin:g}, smoothing {rec.smoothing}; "
-              f"runtime gate, {gate_note}; {args.minutes:g} min "
-              f"per kind): " + ", ".join(f"{k} {v:.2f}" for k, v in fcr.items())
-              + f" -> {verdict} the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
+    con.print(f"streaming rule: agree {rec.agree}, {rec.far.far_agree} beyond {rec.far.far_m:g} m, "
+              f"{rec.far.very_far_agree} beyond {rec.far.very_far_m:g} m, margin over standing {rec.far.margin:g}, "
+              f"smoothing {rec.smoothing}; runtime gate, {gate_note}")  # fmt: skip
+    ft = Table(title=f"False commands per 10 simulated min ({args.streams} people x {args.minutes:g} min per kind, "
+                     f"unseen people)")  # fmt: skip
+    for col in ("stream", "per 10 min", *fcr["by_distance"]):  # type: ignore[misc]
+        ft.add_column(col, justify="left" if col == "stream" else "right")
+    fired = fcr["fired"]
+    bands = list(fcr["by_distance"])  # type: ignore[arg-type]
+    for k in (*STREAM_KINDS, "all"):
+        mine = [f for f in fired if k in (f[0], "all")]  # type: ignore[union-attr]
+        counts = [sum(1 for f in mine if _band(f[4]) == b) for b in bands]
+        ft.add_row(k, f"{rates[k]:.2f}", *map(str, counts), style="bold" if k == "all" else None)
+    con.print(ft)
+    by_gesture: dict[str, int] = {}
+    for f in fired:  # type: ignore[union-attr]
+        by_gesture[f[3]] = by_gesture.get(f[3], 0) + 1
+    con.print(f"false commands {rates['all']:.2f} per 10 min over {fcr['minutes']:g} min "
+              f"({', '.join(f'{g} {n}' for g, n in sorted(by_gesture.items())) or 'none'}) -> {verdict} "
+              f"the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
     figures["false_commands_per_10_min"] = fcr
     figures["streaming"] = {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
                             "very_far_m": rec.far.very_far_m, "very_far_agree": rec.far.very_far_agree,
@@ -303,6 +345,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.json.write_text(json.dumps(figures, indent=2))
         con.print(f"wrote {args.json}")
     return 0
+
+
+def _band_name(lo: float, hi: float) -> str:
+    return f"{lo:g}-{hi:g} m" if hi < 99 else f">{lo:g} m"
+
+
+def _band(d: float) -> str:
+    """The :data:`FALSE_COMMAND_BANDS_M` band of distance ``d`` [m] (the last one beyond)."""
+    lo, hi = next((b for b in FALSE_COMMAND_BANDS_M if b[0] <= d < b[1]), FALSE_COMMAND_BANDS_M[-1])
+    return _band_name(lo, hi)
 
 
 def _print_confusion(con: Console, title: str, rows: list[str], cols: list[str], m: np.ndarray) -> None:

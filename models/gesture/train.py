@@ -42,7 +42,7 @@ class TrainConfig:
     subjects: int = 80
     stride: int = 2
     stream_seconds: float = 240.0  # idle/walk/harvest streams per subject group [s]
-    hard_negative_clips: int = 150  # extra standing clips per look-alike behaviour (head, reach, face)
+    hard_negative_clips: int = 500  # extra standing clips per look-alike behaviour (head, reach, face)
     feature_set: str = "full"
     max_epochs: int = 500
     patience: int = 20  # early stopping [epochs]
@@ -51,7 +51,7 @@ class TrainConfig:
     batch: int = 256
     val_fraction: float = 0.25
     threads: int = 1
-    input_noise: float = 0.15  # σ of Gaussian noise on standardised inputs while training (ours)
+    input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
 
 
 @dataclass
@@ -195,7 +195,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = fit(data, config, log)
     hist = result.history[result.best_epoch - 1]
     meta = {
-        "command": "agribot train gesture " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": reproducing_command(argv),
         "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "seed": config.seed,
         "config": config.__dict__,
@@ -225,6 +225,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+OUTPUT_ONLY_FLAGS = {"--out": 1, "--no-eval": 0, "--quiet": 0}  # flags that do not change the weights: values
+
+
+def reproducing_command(argv: Sequence[str] | None) -> str:
+    """The ``agribot train gesture`` command line that made these weights, for the model card:
+    ``argv`` (default ``sys.argv[1:]``) without the flags that only say where to write or what
+    to print (:data:`OUTPUT_ONLY_FLAGS`), so the card of a file trained elsewhere and copied into
+    place still names the command that reproduces it."""
+    args, out, i = list(argv if argv is not None else sys.argv[1:]), [], 0
+    while i < len(args):
+        flag = args[i].split("=", 1)[0]
+        if flag in OUTPUT_ONLY_FLAGS:
+            i += 1 + (OUTPUT_ONLY_FLAGS[flag] if "=" not in args[i] else 0)
+            continue
+        out.append(args[i])
+        i += 1
+    return " ".join(["agribot train gesture", *out])
+
+
 def _calibrate(out: Path, argv: Sequence[str] | None) -> dict:
     """Calibrate the streaming hysteresis of the weights at ``out`` on training subjects; store
     it in their ``meta["streaming"]``; returns the new meta."""
@@ -234,7 +253,7 @@ def _calibrate(out: Path, argv: Sequence[str] | None) -> dict:
     t0 = time.perf_counter()
     model = load_model(out)  # as the recogniser will read it (float32 statistics): --calibrate-only gives the same
     streaming = calibrate(model, int(model.meta["seed"]), int(model.meta["config"]["subjects"]))
-    streaming["command"] = "agribot train gesture " + " ".join(argv if argv is not None else sys.argv[1:])
+    streaming["command"] = reproducing_command(argv)
     model.meta["streaming"] = streaming
     save_model(model, out)
     chosen = streaming["calibration"]["chosen"]  # type: ignore[index]
@@ -285,8 +304,10 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
     if metrics:
         fc = metrics["false_commands_per_10_min"]["all"]  # type: ignore[index]
         target = metrics["false_command_target_per_10_min"]
+        people = metrics.get("false_command_people_per_kind", 1)
         lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
-                  f"of standing/walking/harvesting {fc} (target <= {target}: "
+                  f"of standing/walking/harvesting ({people} unseen people x "
+                  f"{metrics['false_command_minutes_per_kind'] / people:g} min per kind) {fc} (target <= {target}: "
                   f"{'meets' if fc <= target else 'MISSES'}); commands detected on held-out gesture clips "
                   f"{metrics.get('command_detection', {}).get('all', float('nan'))}.", ""]  # fmt: skip
         lines += ["## Measured by `agribot eval gesture` (held-out synthetic subjects)", "",
