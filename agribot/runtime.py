@@ -35,7 +35,7 @@ from agribot.perception.tracking import (
 from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
 from agribot.report.recorder import Recorder
 from agribot.sim.simulator import SensorFrame, Simulator
-from agribot.wiring import drive, observation, people_in_view, person_gaps, remembered_people
+from agribot.wiring import drive, heading_aligned, observation, people_in_view, person_gaps, remembered_people
 from behaviours.facing import Facing
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
@@ -185,10 +185,14 @@ class MissionRunner:
         in_view = [tr for tr in self.tracker.confirmed() if tr.last_seen == t]
         # A recogniser with update_many (the neural gesture LSTM) takes everyone in one batch;
         # it draws no random numbers, so calling it before the others changes nothing else.
+        # Gestures see each skeleton with world-parallel axes (wiring.heading_aligned): the
+        # robot's own turning is not the person's motion.
         update_many = getattr(self.gesture, "update_many", None)
-        batched = update_many([(tr.id, t, tr.skeleton) for tr in in_view]) if update_many and in_view else None
+        aligned = [heading_aligned(tr.skeleton, pose.heading) for tr in in_view]
+        batched = update_many([(tr.id, t, sk) for tr, sk in zip(in_view, aligned, strict=True)]) \
+            if update_many and in_view else None  # fmt: skip
         for k, tr in enumerate(in_view):
-            est = batched[k] if batched is not None else self.gesture.update(tr.id, t, tr.skeleton)
+            est = batched[k] if batched is not None else self.gesture.update(tr.id, t, aligned[k])
             ev = self.gate.update(tr.id, est, t)
             if ev is not None:
                 commands.append(ev)

@@ -48,6 +48,22 @@ def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int =
     return Observation(skel, point, robot_to_world(anchor, pose), person)
 
 
+def heading_aligned(skel: np.ndarray, heading: float) -> np.ndarray:
+    """A robot-frame skeleton (17, 4) [m] rotated about z by the robot's ``heading`` [rad]:
+    robot-centred, axes parallel to the world's, so a robot turning in place does not make a
+    standing person seem to sweep across the view (at 5 m, turning at 0.5 rad/s looks like
+    walking at 2.5 m/s to the gesture features' body speed). Every gesture feature is
+    unchanged by one constant rotation about z, so a robot that does not turn sees exactly
+    what it saw before; translation is not removed (the camera's own motion along the line
+    of sight still shows as the person's)."""
+    c, s = math.cos(heading), math.sin(heading)
+    out = skel.copy()
+    x, y = skel[:, 0], skel[:, 1]
+    out[:, 0] = c * x - s * y
+    out[:, 1] = s * x + c * y
+    return out
+
+
 def people_in_view(tracker: PersonTracker, pose: PoseEstimate, t: float) -> list[Person]:
     """Confirmed tracks seen within ``SEEN_RECENTLY`` as the tree sees them: robot-frame x, y [m],
     whether the track is good enough to follow, and the radial speed [m/s] (+: moving away)."""
