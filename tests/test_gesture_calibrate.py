@@ -63,6 +63,12 @@ def test_window_distance_is_the_median_shoulder_range() -> None:
     w[1, :, 5:7, 3] = 0.0  # shoulders never seen
     d = window_distance(w)
     assert d[0] == pytest.approx(4.0) and math.isnan(d[1])
+    # Seen shoulders only, (x, y) range: four seen values 3, 4, 5, 10 m -> median (4 + 5) / 2.
+    v = np.zeros((1, 10, 17, 4))
+    v[0, :, 5:7, 3] = 0.0
+    for k, (sample, joint, x, y) in enumerate([(0, 5, 3.0, 0.0), (2, 6, 0.0, 4.0), (5, 5, 3.0, 4.0), (9, 6, 6.0, 8.0)]):
+        v[0, sample, joint] = (x, y, 1.5 + k, 1.0)
+    assert window_distance(v)[0] == pytest.approx(4.5)
 
 
 def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:

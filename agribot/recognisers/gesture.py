@@ -118,13 +118,16 @@ class LabelHysteresis:
 def window_distance(windows: np.ndarray) -> np.ndarray:
     """Median horizontal distance [m] of the shoulders over each window. (N, T, 17, 4) -> (N,);
     NaN where no shoulder is seen (such windows are unreadable anyway)."""
-    d = np.linalg.norm(windows[:, :, 5:7, :2], axis=-1)
-    d = np.where(windows[:, :, 5:7, 3] > 0, d, np.nan)
-    out = np.full(len(windows), np.nan)
-    ok = np.isfinite(d).any(axis=(1, 2))
-    if ok.any():
-        out[ok] = np.nanmedian(d[ok].reshape(int(ok.sum()), -1), axis=1)
-    return out
+    xy = windows[:, :, 5:7, :2]
+    d = np.sqrt(xy[..., 0] ** 2 + xy[..., 1] ** 2)
+    d = np.where(windows[:, :, 5:7, 3] > 0, d, np.nan).reshape(len(windows), -1)
+    # The median of each row's finite values: sorted, NaN last (np.nanmedian takes a masked-array
+    # path for small arrays that cost a quarter of a whole update).
+    d.sort(axis=1)
+    n = np.isfinite(d).sum(axis=1)
+    rows = np.arange(len(d))
+    lo, hi = d[rows, np.maximum(n - 1, 0) // 2], d[rows, n // 2]  # the two middle values (n >= 1)
+    return np.where(n > 0, 0.5 * (lo + hi), np.nan)
 
 
 @dataclass
@@ -254,11 +257,10 @@ class NeuralGestureRecogniser:
         """The (T, 17, 4) window ending at ``t``; frames already on the 10 Hz grid are used
         as they are (the runtime's case), anything else is resampled."""
         n = WINDOW_SAMPLES
-        if len(track.times) >= n:
-            last = [track.times[-n + k] for k in range(n)]
-            grid = t - (n - 1 - np.arange(n)) / RATE_HZ
-            if np.allclose(last, grid, atol=1e-6, rtol=0.0):
-                return np.stack([track.frames[-n + k] for k in range(n)])
+        # plain floats: np.allclose costs more than the comparison for ten numbers
+        if len(track.times) >= n and all(abs(track.times[-n + k] - (t - (n - 1 - k) / RATE_HZ)) <= 1e-6
+                                         for k in range(n)):  # fmt: skip
+            return np.stack([track.frames[-n + k] for k in range(n)])
         return resample_window(np.fromiter(track.times, float), np.stack(track.frames), t)
 
     def forget(self, track_id: int) -> None:
