@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -74,8 +75,8 @@ def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed
                        streams: int = STREAMS_PER_KIND) -> dict[str, object]:  # fmt: skip
     """False commands per 10 simulated minutes for each stream kind (and all together).
 
-    Each kind (:data:`STREAM_KINDS`) is ``streams`` people (test-split draws, never used in
-    training or calibration) of ``minutes`` each: person ``j`` of kind ``i`` is
+    Each kind (:data:`STREAM_KINDS`) is ``streams`` people (drawn from their own random
+    streams, never used in training or calibration) of ``minutes`` each: person ``j`` of kind ``i`` is
     :func:`sample_subject` of ``[seed, 4, i]`` (j = 0) or ``[seed, 4, i, j]`` and their stream
     ``[seed, 3, i]`` / ``[seed, 3, i, j]``. One person per kind is a noisy estimate: a worker
     whose reach looks like "come" sends it every few minutes. Also returned: ``"fired"``, every
@@ -89,9 +90,9 @@ def false_command_rate(recogniser: NeuralGestureRecogniser, minutes: float, seed
     for i, kind in enumerate(STREAM_KINDS):
         n = 0
         for j in range(streams):
-            key = [seed, i] if j == 0 else [seed, i, j]
-            rng = np.random.default_rng([key[0], 3, *key[1:]])
-            subject = sample_subject(np.random.default_rng([key[0], 4, *key[1:]]))
+            tail = [i] if j == 0 else [i, j]  # person 0 keeps the one-person eval's draws
+            rng = np.random.default_rng([seed, 3, *tail])
+            subject = sample_subject(np.random.default_rng([seed, 4, *tail]))
             times, frames, _ = idle_stream(kind, 60.0 * minutes, rng, subject)
             tid = 1000 + 100 * i + j
             recogniser.forget(tid)
@@ -297,13 +298,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     fired = fcr["fired"]
     bands = list(fcr["by_distance"])  # type: ignore[arg-type]
     for k in (*STREAM_KINDS, "all"):
-        mine = [f for f in fired if k in (f[0], "all")]  # type: ignore[union-attr]
+        mine = fired if k == "all" else [f for f in fired if f[0] == k]  # type: ignore[union-attr]
         counts = [sum(1 for f in mine if _band(f[4]) == b) for b in bands]
         ft.add_row(k, f"{rates[k]:.2f}", *map(str, counts), style="bold" if k == "all" else None)
     con.print(ft)
-    by_gesture: dict[str, int] = {}
-    for f in fired:  # type: ignore[union-attr]
-        by_gesture[f[3]] = by_gesture.get(f[3], 0) + 1
+    by_gesture = Counter(f[3] for f in fired)  # type: ignore[union-attr]
     con.print(f"false commands {rates['all']:.2f} per 10 min over {fcr['minutes']:g} min "
               f"({', '.join(f'{g} {n}' for g, n in sorted(by_gesture.items())) or 'none'}) -> {verdict} "
               f"the target <= {TARGET_FALSE_PER_10_MIN}")  # fmt: skip
