@@ -167,12 +167,12 @@ def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     prev = np.maximum.accumulate(np.where(vis, idx, -1), axis=1)
     nxt = np.flip(np.minimum.accumulate(np.flip(np.where(vis, idx, T), axis=1), axis=1), axis=1)
     has_prev, has_next = prev >= 0, nxt < T
-    p = np.clip(prev, 0, T - 1)
-    n = np.clip(nxt, 0, T - 1)
-    x_prev = np.take_along_axis(xyz, p[..., None], axis=1)
-    x_next = np.take_along_axis(xyz, n[..., None], axis=1)
+    p = np.maximum(prev, 0)  # np.clip's wrapper costs more than these tiny arrays (same values)
+    n = np.minimum(nxt, T - 1)
+    rows, joints = np.arange(xyz.shape[0])[:, None, None], np.arange(xyz.shape[2])[None, None, :]
+    x_prev, x_next = xyz[rows, p, joints], xyz[rows, n, joints]  # gathers (np.take_along_axis costs more)
     span = np.where(n > p, n - p, 1)
-    w = np.clip((idx - p) / span, 0.0, 1.0)[..., None]
+    w = np.minimum(np.maximum((idx - p) / span, 0.0), 1.0)[..., None]
     both = (has_prev & has_next)[..., None]
     filled = np.where(both, x_prev + w * (x_next - x_prev),
                       np.where(has_prev[..., None], x_prev, x_next))  # fmt: skip
@@ -292,7 +292,7 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     torso_pts = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER, J.LEFT_HIP, J.RIGHT_HIP]]
     body_c = _finite_mean(torso_pts, axis=2)  # (N, T, 3)
     tt = (np.arange(T) - (T - 1) / 2.0) / RATE_HZ
-    slope = np.sum(tt[None, :, None] * (body_c - body_c.mean(axis=1, keepdims=True)), axis=1)
+    slope = _reduce(tt[None, :, None] * (body_c - _reduce(body_c, axis=1, keepdims=True) / T), axis=1)
     slope /= max(float(np.sum(tt * tt)), 1e-9)  # (N, 3) [m/s]
     speed_across = np.abs(_dot(slope, across))
     speed_along = np.abs(_dot(slope, sight))
@@ -308,19 +308,15 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     spread = np.abs(_dot(ank, across[:, None])) / trunk
     lift = np.abs(ank[..., 2]) / trunk
     legs_seen = seen[:, :, list(LEG_JOINTS)].mean(axis=(1, 2))
-    body = np.stack(
-        [
-            np.broadcast_to(speed_across[:, None], (N, T)),
-            np.broadcast_to(speed_along[:, None], (N, T)),
-            pitch,
-            knees[0],
-            knees[1],
-            np.where(np.isfinite(spread), spread, 0.0),
-            np.where(np.isfinite(lift), lift, 0.0),
-            np.broadcast_to(legs_seen[:, None], (N, T)),
-            *(seen[:, :, j].astype(np.float64) for j in SEEN_JOINTS),
-        ],
-        axis=-1,
-    )
+    body = np.empty((N, T, len(_BODY_NAMES)))  # filled column by column: no broadcast copies
+    body[..., 0] = speed_across[:, None]
+    body[..., 1] = speed_along[:, None]
+    body[..., 2] = pitch
+    body[..., 3] = knees[0]
+    body[..., 4] = knees[1]
+    body[..., 5] = np.where(np.isfinite(spread), spread, 0.0)
+    body[..., 6] = np.where(np.isfinite(lift), lift, 0.0)
+    body[..., 7] = legs_seen[:, None]
+    body[..., 8:] = seen[:, :, list(SEEN_JOINTS)]
     feats = np.concatenate([arm_feats, d_arm, body], axis=-1)
     return np.where(np.isfinite(feats), feats, 0.0)
