@@ -28,7 +28,8 @@ workers:
       - {turn: 0}
       - {walk_to: [20, 3.5], speed: 0.6}
       - {turn: robot}
-      - {gesture: left_hand_come}          # follow again
+      - {gesture: left_hand_come, for: 3.0}   # follow again: she beckons until the robot moves; a 2 s
+                                              # beckon read as come for only 0.2 s, under the gate's 0.3 s hold
       - {turn: 0}
       - {walk_to: [25, 3.5], speed: 0.6}
       - {turn: robot}
@@ -39,6 +40,8 @@ expect:
   - {locked: ana, at: 6}
   - {mode: follow, at: 12}
   - {mode: pause, at: 35}
+  - {mode: follow, at: 45}             # the second come
+  - {mode: idle, at: 55}               # unlocked by her raise (not by losing her track)
   - {mode: idle, at: 68}
   - {min_gap: 0.5}
   - {no_collision: true}
