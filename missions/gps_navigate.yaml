@@ -35,6 +35,7 @@ expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}
   - {reached: crate_stack, within: 50}
+  - {mode: idle, at: 55}               # unlocked by her raise (not by losing her track)
   - {mode: idle, at: 85}
   - {min_gap: 0.5}
   - {no_collision: true}
