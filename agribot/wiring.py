@@ -56,11 +56,8 @@ def heading_aligned(skel: np.ndarray, heading: float) -> np.ndarray:
     unchanged by one constant rotation about z, so a robot that does not turn sees exactly
     what it saw before; translation is not removed (the camera's own motion along the line
     of sight still shows as the person's)."""
-    c, s = math.cos(heading), math.sin(heading)
     out = skel.copy()
-    x, y = skel[:, 0], skel[:, 1]
-    out[:, 0] = c * x - s * y
-    out[:, 1] = s * x + c * y
+    out[:, :2] = robot_to_world(skel, PoseEstimate(0.0, 0.0, heading, 0.0))  # rotation only
     return out
 
 

@@ -131,18 +131,16 @@ def assert_plausible_bones(det: PoseDetection, skip: frozenset[Joint] = frozense
         assert lo <= length <= hi, f"{name}: {length:.3f} m outside [{lo}, {hi}]"
 
 
-def test_messi_is_found_with_joints_on_his_body(still: PoseBackend) -> None:
-    det = the_person(still, image("messi5.jpg"))
-    assert_inside(det, MESSI_REGION)
-    assert_near_labels(det, MESSI)
-    assert_upright_order(det)
-    assert_plausible_bones(det)
-
-
-def test_basketball_player_on_the_left_is_found(still: PoseBackend) -> None:
-    det = the_person(still, image("basketball1.png"))
-    assert_inside(det, BASKETBALL_REGION)
-    assert_near_labels(det, BASKETBALL)
+@pytest.mark.parametrize(("name", "region", "labels"), [
+    ("messi5.jpg", MESSI_REGION, MESSI),  # the footballer, joints on his body
+    ("basketball1.png", BASKETBALL_REGION, BASKETBALL),  # the player on the left
+])  # fmt: skip
+def test_the_person_is_found_with_joints_on_the_body(still: PoseBackend, name: str,
+                                                     region: tuple[int, int, int, int],
+                                                     labels: dict[Joint, tuple[int, int]]) -> None:  # fmt: skip
+    det = the_person(still, image(name))
+    assert_inside(det, region)
+    assert_near_labels(det, labels)
     assert_upright_order(det)
     assert_plausible_bones(det)
 

@@ -105,9 +105,11 @@ class Track:
 
 
 def robot_to_world(point: np.ndarray, pose: PoseEstimate) -> np.ndarray:
-    """Robot-frame (X forward, Y left) [m] -> world (x, y) [m] under ``pose``."""
+    """Robot-frame (X forward, Y left) [m] -> world (x, y) [m] under ``pose``. ``point``: (..., k)
+    with k >= 2 (x, y first, e.g. a (17, 4) skeleton) -> (..., 2)."""
     c, s = math.cos(pose.heading), math.sin(pose.heading)
-    return np.array([pose.x + c * point[0] - s * point[1], pose.y + s * point[0] + c * point[1]])
+    x, y = point[..., 0], point[..., 1]
+    return np.stack([pose.x + c * x - s * y, pose.y + s * x + c * y], axis=-1)
 
 
 def world_to_robot(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
