@@ -159,9 +159,22 @@ def run_one(seed: int, gesture: str = "neural") -> dict[str, Any]:
         crashed = None
     except RunFailedError as exc:
         crashed = str(exc)
-    accepted = sum(e["type"] == "command_accepted" for e in runner.recorder.events)
+    rec = runner.recorder
+    accepted = sum(e["type"] == "command_accepted" for e in rec.events)
+    stops = [e for e in rec.events if e["type"] == "command_accepted" and e["command"] == "emergency_stop"]
     return {"seed": seed, "violations": dict(runner.monitor.counts), "crash": crashed,
-            "sim_s": runner.sim.t, "commands_accepted": accepted}  # fmt: skip
+            "sim_s": runner.sim.t, "commands_accepted": accepted,
+            "locked_switches": rec.locked_switches, "obeyed_from_others": rec.accepted_from_others,
+            "identity_releases": sum(e["type"] == "mode_change" and "identity doubt" in e["why"] for e in rec.events),
+            "estops_from_unlocked": sum(e["worker"] != _locked_at(rec, e["t"]) for e in stops),
+            "estop_latency_s": rec.latency_by_command.get("emergency_stop", [])}  # fmt: skip
+
+
+def _locked_at(rec: Any, t: float) -> str:
+    """Who was locked just before ``t`` [s] (the recorder's series; "" for nobody)."""
+    s = rec.series
+    i = max(int(np.searchsorted(s.t, t - 1e-6)) - 1, 0)
+    return s.locked_worker[i] if len(s.locked_worker) else ""
 
 
 def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = "neural") -> dict[str, Any]:
@@ -185,8 +198,17 @@ def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = 
         missions.update(k for k, v in r["violations"].items() if v)
         if r["crash"]:
             crashes.append({"seed": r["seed"], "error": r["crash"]})
+    lat = [x for r in results for x in r["estop_latency_s"]]
     return {"missions": len(seeds), "gesture": gesture, "simulated_s": sim, "wall_s": time.perf_counter() - t0,
             "commands_accepted": sum(r["commands_accepted"] for r in results),
+            "locked_switches": sum(r["locked_switches"] for r in results),
+            "missions_with_locked_switch": sum(r["locked_switches"] > 0 for r in results),
+            "obeyed_from_others": sum(r["obeyed_from_others"] for r in results),
+            "identity_releases": sum(r["identity_releases"] for r in results),
+            "estops_obeyed": len(lat), "estops_from_unlocked": sum(r["estops_from_unlocked"] for r in results),
+            "estop_latency_s": {"mean": float(np.mean(lat)) if lat else None,
+                                "p95": float(np.percentile(lat, 95)) if lat else None,
+                                "max": float(np.max(lat)) if lat else None},
             "violation_ticks": {k: ticks.get(k, 0) for k in INVARIANTS},
             "violating_missions": {k: missions.get(k, 0) for k in INVARIANTS},
             "crashes": crashes,
@@ -220,9 +242,23 @@ def main(argv: list[str]) -> int:
         table.add_row(k, str(res["violating_missions"][k]), str(res["violation_ticks"][k]))
     table.add_row("crash (exception in a tick)", str(len(res["crashes"])), "-")
     Console().print(table)
+    lat = res["estop_latency_s"]
+    ident = Table(title="who the robot obeyed")
+    ident.add_column("figure")
+    ident.add_column("value", justify="right")
+    ident.add_row("person behind the locked track changed", f"{res['locked_switches']} times in "
+                                                             f"{res['missions_with_locked_switch']} missions")
+    ident.add_row("locks released on identity doubt", str(res["identity_releases"]))
+    ident.add_row("commands obeyed from a person other than the locked worker", str(res["obeyed_from_others"]))
+    ident.add_row("emergency stops obeyed (from someone not locked)",
+                  f"{res['estops_obeyed']} ({res['estops_from_unlocked']})")
+    if lat["mean"] is not None:
+        ident.add_row("emergency stop: gesture onset -> obeyed", f"mean {lat['mean']:.2f} s, p95 {lat['p95']:.2f} s, "
+                                                                  f"max {lat['max']:.2f} s")
+    Console().print(ident)
     if res["worst_seeds"]:
         Console().print(f"seeds with violations (first 20): {res['worst_seeds']}")
     if args.json:
         write_json(Path(args.json), res)
-    bad = sum(res["violating_missions"].values()) + len(res["crashes"])
+    bad = sum(res["violating_missions"].values()) + len(res["crashes"]) + res["obeyed_from_others"]
     return 1 if bad else 0

@@ -7,13 +7,16 @@ module; this file only wires them in the order of design.md's data flow.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import multiprocessing as mp
+import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
-import py_trees
 
 from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
@@ -26,6 +29,7 @@ from agribot.navigation.localisation import Localiser, PoseEstimate
 from agribot.navigation.planner import GridPlanner
 from agribot.perception.fusion import stsgcn_fuser_factory
 from agribot.perception.geometry import keypoints_to_robot
+from agribot.perception.identity import IdentityGuard
 from agribot.perception.tracking import (
     Observation,
     PersonTracker,
@@ -35,8 +39,18 @@ from agribot.perception.tracking import (
 from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
 from agribot.report.recorder import Recorder
 from agribot.sim.simulator import SensorFrame, Simulator
-from agribot.wiring import drive, heading_aligned, observation, people_in_view, person_gaps, remembered_people
+from agribot.wiring import (
+    drive,
+    follow_lock_owner,
+    heading_aligned,
+    identity_evidence,
+    observation,
+    people_in_view,
+    person_gaps,
+    remembered_people,
+)
 from behaviours.facing import Facing
+from behaviours.keys import tree_namespace
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Snapshot
@@ -85,7 +99,6 @@ class MissionRunner:
         activity: Recogniser | None = None,
         profile: bool = False,
     ) -> None:
-        py_trees.blackboard.Blackboard.clear()
         self.mission = mission
         self.sim = Simulator(mission)
         m = mission
@@ -106,13 +119,16 @@ class MissionRunner:
             # 2.9 ms per ST-GCN update on one thread, ~100 ms with two on a busy 2-core CPU).
             sys.modules["torch"].set_num_threads(1)
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
+        self.namespace = tree_namespace()  # tree state of this runner only
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
                                            safety=m.safety, navigation=m.navigation, planner=self.planner,
                                            clearance=self.planner.clearance, robot_width=m.robot.width,
                                            facing=Facing.for_camera(m.robot.camera.fx, m.robot.camera.cx,
-                                                                     m.robot.camera.size[0])))  # fmt: skip
-        self.writer = snapshot_writer()
-        self.reader = tree_reader()
+                                                                     m.robot.camera.size[0]),
+                                           authority=m.authority, namespace=self.namespace))  # fmt: skip
+        self.writer = snapshot_writer(self.namespace)
+        self.reader = tree_reader(self.namespace)
+        self.identity = IdentityGuard(tolerance=m.authority.identity_tolerance)
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
                                 self.planner.clearance)  # fmt: skip
@@ -151,7 +167,7 @@ class MissionRunner:
 
     def _observations(self, frame: SensorFrame, pose: PoseEstimate) -> list[Observation]:
         cam, method = self.mission.robot.camera, self.mission.perception.following_point
-        obs = (observation(keypoints_to_robot(d.keypoints, d.depth, cam), method, pose, d.person)
+        obs = (observation(keypoints_to_robot(d.keypoints, d.depth, cam), method, pose, d.person, d.appearance)
                for d in frame.detections)  # fmt: skip
         return [ob for ob in obs if ob is not None]
 
@@ -177,6 +193,7 @@ class MissionRunner:
                 self.gesture.forget(tid)
                 self.activity.forget(tid)
                 self.gate.forget(tid)
+                self.identity.forget(tid)
         clock.lap("tracking")
 
         locked = self.reader.locked_id if self.reader.exists("locked_id") else None
@@ -206,6 +223,7 @@ class MissionRunner:
 
         people = people_in_view(self.tracker, pose, t)
         nearby = remembered_people(self.tracker, pose, t, people, frame.proximity)
+        doubt, owners = identity_evidence(self.identity, self.tracker, t, locked, m.authority.identity_check)
         reset = bool(self._resets) and t + 1e-9 >= self._resets[0]
         if reset:
             self._resets.pop(0)
@@ -215,7 +233,7 @@ class MissionRunner:
             known_tracks=frozenset(self.tracker.tracks),
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
             sites=self.sim.sites, target_site=m.target_site(), operator_reset=reset,
-            perception_age=t - self._last_frame_t, nearby=tuple(nearby),
+            perception_age=t - self._last_frame_t, nearby=tuple(nearby), identity_doubt=doubt, owner_tracks=owners,
         )  # fmt: skip
         self.writer.snapshot = snap
         self._tick_tree()
@@ -225,18 +243,19 @@ class MissionRunner:
 
         v, w = drive(goal, self.follow, self.path, pose, self.dt, [(p.x, p.y) for p in people])
         locked = self.reader.locked_id
+        follow_lock_owner(self.identity, locked_before, locked, self.reader.decisions, t)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
+        lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
-            estop=mode is Mode.ESTOP,
+            estop=mode is Mode.ESTOP, follow_target_lost=lost,
         )  # fmt: skip
         clock.lap("control")
         self.recorder.tick(snap, mode, goal, self.reader.decisions, locked, safe, self.tracker)
         self.recorder.nav_start = self.reader.nav_start
-        lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         broken = self.monitor.check(t, mode, self.reader.decisions, safe, gaps, locked_before, lost,
                                     self.recorder.series.clearance[-1], self.recorder.series.min_gap[-1],
-                                    self.recorder.nearest_person_x)
+                                    self.recorder.nearest_person_x, self.recorder.obeyed_from_others_now)
         if broken:
             self.recorder.violation(t, broken)
         clock.lap("record")
@@ -260,25 +279,53 @@ class MissionRunner:
         tree.root.tick_once()
         tree.count += 1
 
-    def run(self, on_tick: Callable[[float], None] | None = None) -> Recorder:
+    def run(self, on_tick: Callable[[float], None] | None = None, signals: bool | None = None) -> Recorder:
         """Run the whole mission; ``on_tick(t)`` is called after each tick (progress bars).
 
-        Fail-safe: an exception inside a tick commands a stop, is logged as a ``failure``
-        event and ends the run with :class:`RunFailedError` (carrying the partial record).
+        Fail-safe on every exit: an exception inside a tick or ``on_tick``, Ctrl-C (SIGINT) and,
+        with ``signals`` (default: in a process's main thread, not in a pool worker), SIGTERM
+        command a stop, are logged as a ``failure`` event and end the run with
+        :class:`RunFailedError` (carrying the partial record).
         """
         end = self.mission.duration - 1e-9
-        while self.sim.t < end:
-            try:
-                self.tick()
-            except Exception as exc:
-                self.sim.robot.stop()
-                self.recorder.failure(self.sim.t, exc)
-                self.recorder.finish()
-                raise RunFailedError(self.sim.t, exc, self.recorder) from exc
-            if on_tick is not None:
-                on_tick(self.sim.t)
+        with terminate_raises(signals):
+            while self.sim.t < end:
+                try:
+                    self.tick()
+                    if on_tick is not None:
+                        on_tick(self.sim.t)
+                except BaseException as exc:
+                    self.sim.robot.stop()
+                    self.recorder.failure(self.sim.t, exc)
+                    self.recorder.finish()
+                    raise RunFailedError(self.sim.t, exc, self.recorder) from exc
         self.recorder.finish()
         return self.recorder
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived during a run (raised by :func:`terminate_raises`'s handler)."""
+
+
+@contextlib.contextmanager
+def terminate_raises(enabled: bool | None = None) -> Iterator[None]:
+    """While active, SIGTERM raises :class:`Terminated` (as SIGINT raises KeyboardInterrupt), so
+    a run's fail-safe stops the robot and writes its log. ``None``: only in the main thread of a
+    process that no multiprocessing pool started (a pool must still be able to end its workers)."""
+    if enabled is None:
+        enabled = threading.current_thread() is threading.main_thread() and mp.parent_process() is None
+    if not enabled:
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        raise Terminated(f"signal {signal.Signals(signum).name}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class RunFailedError(RuntimeError):

@@ -16,9 +16,10 @@ from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.geometry import following_point
+from agribot.perception.identity import IdentityGuard
 from agribot.perception.tracking import Observation, PersonTracker, robot_to_world, world_to_robot
 from agribot.sim.activities import NEAR_ACTIVITIES
-from behaviours.types import Goal, Mode, Person
+from behaviours.types import Decision, Goal, Mode, Person
 
 SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
 ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
@@ -26,13 +27,15 @@ SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they
 RING_MERGE = 0.5  # [m] a safety-ring return this close to a known person is that person
 
 
-def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int = -1) -> Observation | None:
+def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int = -1,
+                appearance: np.ndarray | None = None) -> Observation | None:  # fmt: skip
     """A tracker observation from a robot-frame skeleton (17, 4), or None with nothing to go on.
 
     The following point (seed 000 Eq 14, ``method``) is what the robot drives to; association
     uses the same point from clearly seen joints only (a hidden joint comes back at the leaf's
     depth), else the point, else the mean of the visible joints (then there is nothing to drive to).
-    ``person`` is the simulator's ground-truth index (-1 on a recording).
+    ``person`` is the simulator's ground-truth index (-1 on a recording); ``appearance`` the
+    detection's clothing descriptor (6,) for the identity guard, if any.
     """
     point = following_point(skel, method)
     sure = following_point(skel, method, ANCHOR_CONFIDENCE)
@@ -45,7 +48,7 @@ def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int =
         if len(vis) == 0:
             return None
         anchor = vis.mean(axis=0)
-    return Observation(skel, point, robot_to_world(anchor, pose), person)
+    return Observation(skel, point, robot_to_world(anchor, pose), person, appearance)
 
 
 def heading_aligned(skel: np.ndarray, heading: float) -> np.ndarray:
@@ -119,3 +122,29 @@ def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEst
     if goal.kind == "velocity":
         return goal.v, goal.w
     return 0.0, 0.0
+
+
+def identity_evidence(guard: IdentityGuard, tracker: PersonTracker, t: float, locked: int | None,
+                      check: bool = True) -> tuple[str | None, frozenset[int]]:  # fmt: skip
+    """Feed this tick's appearance descriptors to ``guard``; return why the ``locked`` track may no
+    longer be the worker who locked (None: no doubt, or ``check`` off) and, while nobody is
+    locked, the tracks in view that look like the last lock owner (she may lock again)."""
+    seen = [tr for tr in tracker.tracks.values() if tr.last_seen == t]
+    for tr in seen:
+        guard.observe(tr.id, t, tr.appearance)
+    doubt = guard.doubt(locked, t) if check and locked is not None else None
+    owners: frozenset[int] = frozenset()
+    if locked is None and guard.reference is not None:
+        owners = frozenset(tr.id for tr in seen if guard.looks_like_owner(tr.id, t))
+    return doubt, owners
+
+
+def follow_lock_owner(guard: IdentityGuard, before: int | None, after: int | None,
+                      decisions: list[Decision], t: float) -> None:  # fmt: skip
+    """After the tree's tick: a new lock enrols its track's appearance as the reference; an
+    unlock by the worker herself or an operator reset forgets the owner (a worker who was
+    *lost* is remembered, so she can lock again)."""
+    if after is not None and after != before:
+        guard.enrol(after, t)
+    elif after is None and any(d.accepted and d.command in ("unlock", "reset") for d in decisions):
+        guard.release()

@@ -1,4 +1,5 @@
-"""Blackboard keys, their types and their single writers (namespace ``/agribot``).
+"""Blackboard keys, their types and their single writers (namespace ``/agribot``, or one per
+tree from :func:`tree_namespace`).
 
 | key        | type                  | written by                          |
 |------------|-----------------------|-------------------------------------|
@@ -12,7 +13,17 @@
 | goal       | types.Goal            | the active mode's action (one/tick) |
 """
 
+import itertools
+
 NAMESPACE = "/agribot"
+_trees = itertools.count(1)
+
+
+def tree_namespace() -> str:
+    """A namespace of its own for one more tree in this process (``/agribot/tree<N>``): two
+    runners' trees never share a mode, a lock or an e-stop latch."""
+    return f"{NAMESPACE}/tree{next(_trees)}"
+
 SNAPSHOT = "snapshot"
 MODE = "mode"
 LOCKED_ID = "locked_id"

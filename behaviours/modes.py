@@ -17,7 +17,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from agribot.control.follow import follow_distance_goal
-from agribot.mission import Following, Navigation, Safety
+from agribot.mission import Authority, Following, Navigation, Safety
 from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
 from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
@@ -56,11 +56,13 @@ class TreeConfig:
     clearance: ClearanceMap | None = None  # the map's obstacle distance (EmergencyRetreat)
     robot_width: float = 0.7  # [m]
     facing: Facing = Facing()  # holding for the locked worker: turn to face her
+    authority: Authority = Authority()  # who may command: takeover, identity check
+    namespace: str = keys.NAMESPACE  # blackboard namespace of this tree (one per tree)
 
 
-def _client(behaviour: py_trees.behaviour.Behaviour, read: tuple[str, ...],
-            write: tuple[str, ...] = ()) -> py_trees.blackboard.Client:  # fmt: skip
-    bb = behaviour.attach_blackboard_client(name=behaviour.name, namespace=keys.NAMESPACE)
+def _client(behaviour: py_trees.behaviour.Behaviour, read: tuple[str, ...], write: tuple[str, ...] = (),
+            namespace: str = keys.NAMESPACE) -> py_trees.blackboard.Client:  # fmt: skip
+    bb = behaviour.attach_blackboard_client(name=behaviour.name, namespace=namespace)
     for k in read:
         bb.register_key(key=k, access=Access.READ)
     for k in write:
@@ -71,18 +73,29 @@ def _client(behaviour: py_trees.behaviour.Behaviour, read: tuple[str, ...],
 class ModeArbiter(py_trees.behaviour.Behaviour):
     """Applies this tick's commands to the mode: authority, locking and the transition table.
 
-    Only the locked worker commands; while nobody is locked, only ``lock`` counts and it
-    locks the person who waved. Every command is recorded as a :class:`Decision`.
+    Who is obeyed (README "Who the robot obeys"):
+    - the emergency stop from anyone in view, in every mode, locked or not (stopping is always
+      safe); every other command only from the locked worker;
+    - while nobody is locked, ``lock`` locks the person who waved -- except while the robot is
+      away on the errand of a worker it lost (navigate, return: it keeps her goal, no new lock
+      while it moves), and, after a worker was lost, only as ``authority`` allows (``takeover``,
+      ``takeover_after``); the lost worker herself (``Snapshot.owner_tracks``) may always lock again;
+    - a locked track whose identity evidence no longer matches the worker who locked
+      (``Snapshot.identity_doubt``) is released: the robot holds and waits for a new lock gesture.
+    Every command is recorded as a :class:`Decision`.
     """
 
-    def __init__(self, name: str = "ModeArbiter") -> None:
+    def __init__(self, name: str = "ModeArbiter", authority: Authority | None = None,
+                 namespace: str = keys.NAMESPACE) -> None:  # fmt: skip
         super().__init__(name)
+        self.authority = authority or Authority()
         self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_STATUS, keys.NAV_REASON),
-                          (keys.MODE, keys.LOCKED_ID, keys.NAV_START, keys.DECISIONS))  # fmt: skip
+                          (keys.MODE, keys.LOCKED_ID, keys.NAV_START, keys.DECISIONS), namespace)  # fmt: skip
         self.bb.mode = Mode.IDLE
         self.bb.locked_id = None
         self.bb.nav_start = None
         self.bb.decisions = []
+        self.vacated_at: float | None = None  # [s] when the last worker was lost (not unlocked)
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
@@ -96,11 +109,17 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
 
         if mode is Mode.ESTOP and snap.operator_reset:
             record(-1, "reset", "", True, "operator reset the emergency stop", Mode.IDLE)
-            mode, locked = Mode.IDLE, None
+            mode, locked, self.vacated_at = Mode.IDLE, None, None
+        lost = None
         if locked is not None and locked not in snap.known_tracks:
+            lost = "locked worker lost"
+        elif locked is not None and snap.identity_doubt is not None:
+            lost = f"identity doubt: {snap.identity_doubt}; waiting for a new lock gesture"
+        if lost is not None:
+            assert locked is not None
             after = mode if mode in (Mode.NAVIGATE, Mode.RETURN, Mode.ESTOP) else Mode.IDLE
-            record(locked, "release", "", True, "locked worker lost", after)
-            mode, locked = after, None
+            record(locked, "release", "", True, lost, after)
+            mode, locked, self.vacated_at = after, None, snap.t
         status = self.bb.get(keys.NAV_STATUS) if self.bb.exists(keys.NAV_STATUS) else ""
         if mode in (Mode.NAVIGATE, Mode.RETURN) and status in ("arrived", "unreachable"):
             after = Mode.LOCKED if locked is not None else Mode.IDLE
@@ -112,13 +131,18 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
         for cmd in sorted(snap.commands, key=lambda c: c.command != "emergency_stop"):
             before = mode
             if mode is Mode.ESTOP:
-                decisions.append(Decision(snap.t, cmd.track_id, cmd.command, cmd.gesture, False,
-                                          "emergency stop is latched", before, mode))  # fmt: skip
-                continue
-            if locked is None:
+                why, ok = "emergency stop is latched", False
+            elif cmd.command == "emergency_stop":
+                mode, ok = Mode.ESTOP, True
+                who = "the locked worker" if cmd.track_id == locked else f"track {cmd.track_id} (anyone may stop)"
+                why = f"{cmd.gesture} from {who}"
+            elif locked is None:
                 if cmd.command == "lock":
-                    locked, mode = cmd.track_id, Mode.LOCKED
-                    why, ok = f"locked onto track {cmd.track_id}", True
+                    why = self._lock_refused(snap, mode, cmd.track_id)
+                    ok = why is None
+                    if ok:
+                        locked, mode, self.vacated_at = cmd.track_id, Mode.LOCKED, None
+                        why = f"locked onto track {cmd.track_id}"
                 else:
                     why, ok = "nobody is locked", False
             elif cmd.track_id != locked:
@@ -136,22 +160,36 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
                     if new is Mode.NAVIGATE and nav_start is None:
                         nav_start = (snap.pose[0], snap.pose[1])
                     if new is Mode.IDLE:
-                        locked = None
+                        locked, self.vacated_at = None, None
                     mode, why = new, f"{cmd.gesture} from the locked worker"
-            decisions.append(Decision(snap.t, cmd.track_id, cmd.command, cmd.gesture, ok, why,
+            decisions.append(Decision(snap.t, cmd.track_id, cmd.command, cmd.gesture, ok, str(why),
                                       before, mode))  # fmt: skip
         self.bb.mode, self.bb.locked_id, self.bb.nav_start = mode, locked, nav_start
         self.bb.decisions = decisions
         return Status.SUCCESS
 
+    def _lock_refused(self, snap: Snapshot, mode: Mode, track_id: int) -> str | None:
+        """Why a lock from ``track_id`` while nobody is locked is refused, or None."""
+        if mode in (Mode.NAVIGATE, Mode.RETURN):
+            return f"the robot is on its worker's errand ({mode.value}): lock once it has stopped"
+        if self.vacated_at is None or track_id in snap.owner_tracks:
+            return None
+        a = self.authority
+        if not a.takeover:
+            return "takeover is off: only the worker who was locked may lock again"
+        wait = self.vacated_at + a.takeover_after - snap.t
+        if wait > 1e-9:
+            return f"another person may take over {a.takeover_after:g} s after the worker was lost ({wait:.1f} s left)"
+        return None
+
 
 class Halt(py_trees.behaviour.Behaviour):
     """Action: stop the robot, saying why."""
 
-    def __init__(self, reason: str, name: str | None = None) -> None:
+    def __init__(self, reason: str, name: str | None = None, namespace: str = keys.NAMESPACE) -> None:
         super().__init__(name or f"Halt({reason})")
         self.reason = reason
-        self.bb = _client(self, (), (keys.GOAL,))
+        self.bb = _client(self, (), (keys.GOAL,), namespace)
 
     def update(self) -> Status:
         self.bb.goal = Goal("stop", self.reason)
@@ -167,7 +205,7 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     def __init__(self, config: TreeConfig) -> None:
         super().__init__("FollowTarget")
         self.config = config
-        self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,))
+        self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
@@ -194,7 +232,8 @@ class NavigateTo(py_trees.behaviour.Behaviour):
     def __init__(self, destination: str, config: TreeConfig) -> None:
         super().__init__(f"NavigateTo({destination})")
         self.destination, self.config = destination, config
-        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_START), (keys.GOAL, keys.NAV_STATUS, keys.NAV_REASON))
+        self.bb = _client(self, (keys.SNAPSHOT, keys.NAV_START), (keys.GOAL, keys.NAV_STATUS, keys.NAV_REASON),
+                          config.namespace)
         self.route: RouteKeeper | None = None
 
     def _goal_xy(self, snap: Snapshot) -> tuple[float, float] | None:
@@ -258,7 +297,7 @@ class EmergencyRetreat(py_trees.behaviour.Behaviour):
     def __init__(self, config: TreeConfig) -> None:
         super().__init__("EmergencyRetreat")
         self.config = config
-        self.bb = _client(self, (keys.SNAPSHOT,), (keys.GOAL,))
+        self.bb = _client(self, (keys.SNAPSHOT,), (keys.GOAL,), config.namespace)
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
@@ -330,7 +369,7 @@ class HoldForWorker(py_trees.behaviour.Behaviour):
                  name: str = "HoldForWorker") -> None:  # fmt: skip
         super().__init__(name)
         self.config, self.waiting = config, waiting
-        self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,))
+        self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
         self.turning = False
 
     def initialise(self) -> None:

@@ -2,8 +2,9 @@
 
 ``TRANSITIONS[(mode, command)]`` is the mode a command from the *locked* worker leads to;
 a pair missing from the table leaves the mode unchanged and the command is ignored.
-While nobody is locked only ``lock`` counts (it locks the person who waved). Emergency
-stop latches: no gesture leaves it; only the operator's deliberate reset (README) does.
+While nobody is locked only ``lock`` (it locks the person who waved) and ``emergency_stop``
+count. The emergency stop is obeyed from anyone, in every mode (``ModeArbiter``), and latches: no
+gesture leaves it; only the operator's deliberate reset (README) does.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from behaviours.types import Mode
 
 _ACTIVE = (Mode.LOCKED, Mode.FOLLOW, Mode.PAUSE, Mode.NAVIGATE, Mode.RETURN)
 
-TRANSITIONS: dict[tuple[Mode, str], Mode] = {(Mode.IDLE, "lock"): Mode.LOCKED}
+TRANSITIONS: dict[tuple[Mode, str], Mode] = {(Mode.IDLE, "lock"): Mode.LOCKED, (Mode.IDLE, "emergency_stop"): Mode.ESTOP}
 for _m in _ACTIVE:
     TRANSITIONS[(_m, "unlock")] = Mode.IDLE
     TRANSITIONS[(_m, "emergency_stop")] = Mode.ESTOP

@@ -23,10 +23,11 @@ from behaviours.modes import (
 from behaviours.types import Mode
 
 
-def _mode(mode: Mode, action: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour:
+def _mode(mode: Mode, action: py_trees.behaviour.Behaviour, namespace: str) -> py_trees.behaviour.Behaviour:
     """``action`` guarded by "the mode is ``mode``", re-checked every tick (EternalGuard), so a
-    mode change pre-empts and terminates the running action."""
-    bb = py_trees.blackboard.Client(name=f"In{mode.name.title()}?", namespace=keys.NAMESPACE)
+    mode change pre-empts and terminates the running action. The guards are mutually exclusive
+    (one mode at a time): py_trees' ``either_or`` idiom, written as guards under a selector."""
+    bb = py_trees.blackboard.Client(name=f"In{mode.name.title()}?", namespace=namespace)
     bb.register_key(key=keys.MODE, access=py_trees.common.Access.READ)
     return py_trees.decorators.EternalGuard(mode.value, action, condition=lambda: bb.mode is mode)
 
@@ -34,18 +35,20 @@ def _mode(mode: Mode, action: py_trees.behaviour.Behaviour) -> py_trees.behaviou
 def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviour:
     """The root behaviour of the mode machine."""
     config = config or TreeConfig()
+    ns = config.namespace
     follow = py_trees.composites.Selector("FollowOrHalt", memory=False, children=[
-        FollowTarget(config), Halt("target lost", name="HaltTargetLost")])  # fmt: skip
+        FollowTarget(config), Halt("target lost", name="HaltTargetLost", namespace=ns)])  # fmt: skip
     modes = py_trees.composites.Selector("Modes", memory=False, children=[
-        _mode(Mode.ESTOP, EmergencyRetreat(config)),
-        _mode(Mode.NAVIGATE, NavigateTo("site", config)),
-        _mode(Mode.RETURN, NavigateTo("nav_start", config)),
-        _mode(Mode.FOLLOW, follow),
-        _mode(Mode.PAUSE, HoldForWorker(config, "following paused", name="HoldPaused")),
-        _mode(Mode.LOCKED, HoldForWorker(config)),
-        Halt("nobody locked", name="HaltIdle"),
+        _mode(Mode.ESTOP, EmergencyRetreat(config), ns),
+        _mode(Mode.NAVIGATE, NavigateTo("site", config), ns),
+        _mode(Mode.RETURN, NavigateTo("nav_start", config), ns),
+        _mode(Mode.FOLLOW, follow, ns),
+        _mode(Mode.PAUSE, HoldForWorker(config, "following paused", name="HoldPaused"), ns),
+        _mode(Mode.LOCKED, HoldForWorker(config), ns),
+        Halt("nobody locked", name="HaltIdle", namespace=ns),
     ])  # fmt: skip
-    return py_trees.composites.Sequence("agribot", memory=False, children=[ModeArbiter(), modes])
+    arbiter = ModeArbiter(authority=config.authority, namespace=ns)
+    return py_trees.composites.Sequence("agribot", memory=False, children=[arbiter, modes])
 
 
 def create_tree(config: TreeConfig | None = None) -> py_trees.trees.BehaviourTree:
@@ -55,16 +58,16 @@ def create_tree(config: TreeConfig | None = None) -> py_trees.trees.BehaviourTre
     return tree
 
 
-def snapshot_writer() -> py_trees.blackboard.Client:
-    """The single writer of ``/agribot/snapshot`` (the runtime's perception side)."""
-    bb = py_trees.blackboard.Client(name="Perception", namespace=keys.NAMESPACE)
+def snapshot_writer(namespace: str = keys.NAMESPACE) -> py_trees.blackboard.Client:
+    """The single writer of ``<namespace>/snapshot`` (the runtime's perception side)."""
+    bb = py_trees.blackboard.Client(name="Perception", namespace=namespace)
     bb.register_key(key=keys.SNAPSHOT, access=py_trees.common.Access.WRITE)
     return bb
 
 
-def tree_reader() -> py_trees.blackboard.Client:
+def tree_reader(namespace: str = keys.NAMESPACE) -> py_trees.blackboard.Client:
     """A read-only view of what the tree decided (mode, goal, decisions, lock)."""
-    bb = py_trees.blackboard.Client(name="Runtime", namespace=keys.NAMESPACE)
+    bb = py_trees.blackboard.Client(name="Runtime", namespace=namespace)
     for k in (keys.MODE, keys.GOAL, keys.DECISIONS, keys.LOCKED_ID, keys.NAV_START):
         bb.register_key(key=k, access=py_trees.common.Access.READ)
     return bb

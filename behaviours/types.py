@@ -60,6 +60,10 @@ class Snapshot:
     # robot-frame (X, Y) [m] of people only the safety side knows of: tracks lost in the last
     # few seconds (where last seen) and the 360-degree proximity ring's detections
     nearby: tuple[tuple[float, float], ...] = ()
+    # identity evidence (agribot.perception.identity): why the locked track may no longer be the
+    # worker who locked (None: no doubt), and tracks that look like the last lock owner
+    identity_doubt: str | None = None
+    owner_tracks: frozenset[int] = frozenset()
 
     def person(self, track_id: int | None) -> Person | None:
         return next((p for p in self.people if p.track_id == track_id), None)

@@ -1,5 +1,6 @@
 # Seed 002 two-person pilot: while ana holds the lock, ben's gestures are ignored (and
-# logged as ignored); once ana unlocks, ben locks the robot and has it follow him.
+# logged as ignored); once ana unlocks, ben locks the robot and has it follow him. (Ben's
+# emergency stop would be obeyed: anyone may stop the robot, see missions/anyone_stops.yaml.)
 name: two_workers
 description: a second worker's gestures are ignored while the first is locked
 seed: 3
@@ -26,7 +27,7 @@ workers:
     script:
       - {at: 8, gesture: left_hand_come}       # ignored: ben is not locked
       - {at: 12, gesture: right_hand_wave}     # ignored
-      - {at: 16, gesture: both_hands_wave}     # ignored
+      - {at: 16, gesture: left_fist}           # ignored
       - {at: 30, gesture: left_hand_wave}      # ben locks
       - {gesture: left_hand_come}              # follow ben
       - {turn: 0}

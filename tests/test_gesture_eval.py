@@ -76,7 +76,7 @@ def test_command_detection_counts_the_held_gesture_clips_whose_command_fires() -
 
     rec = NeuralGestureRecogniser()
     shipped = command_detection(rec, seed=0, clips_per_class=3)
-    never = command_detection(rec, seed=0, clips_per_class=3, gate=CommandGate(hold=60.0, emergency_hold=60.0))
+    never = command_detection(rec, seed=0, clips_per_class=3, gate=CommandGate(hold=10.0, emergency_hold=10.0))
     assert shipped["all"] > 0.5 and set(shipped) >= {"left_hand_wave", "both_hands_wave", "wrong_command"}
     assert never["all"] == 0.0 and never["wrong_command"] == 0.0
 

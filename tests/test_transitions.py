@@ -6,7 +6,8 @@ import itertools
 
 import pytest
 
-from agribot.mission import COMMANDS
+from agribot.mission import COMMANDS, Authority
+from behaviours.modes import TreeConfig
 from behaviours.transitions import next_mode
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Mode, Person, Snapshot
@@ -26,19 +27,20 @@ SETUP: dict[Mode, list[str]] = {  # commands from the locked worker that reach e
 class Harness:
     """A tree and a clock; ``send`` ticks once with one command from one track."""
 
-    def __init__(self) -> None:
-        self.tree = create_tree()
+    def __init__(self, authority: Authority | None = None) -> None:
+        self.tree = create_tree(TreeConfig(authority=authority or Authority()))
         self.writer, self.reader = snapshot_writer(), tree_reader()
         self.t = 0.0
         self.pose = (0.0, 0.0, 0.0)
 
-    def send(self, track: int | None, command: str | None, reset: bool = False) -> None:
+    def send(self, track: int | None, command: str | None, reset: bool = False, known: frozenset[int] | None = None,
+             doubt: str | None = None, owners: frozenset[int] = frozenset()) -> None:  # fmt: skip
         cmds = () if command is None else (CommandEvent(track, "g", command, self.t, 0.95),)  # type: ignore[arg-type]
         people = (Person(LOCKED, 3.0, 0.0, True), Person(OTHER, 3.0, 1.5, True))
         self.writer.snapshot = Snapshot(
             t=self.t, pose=self.pose, commands=cmds, people=people,
-            known_tracks=frozenset({LOCKED, OTHER}), sites={"site": (20.0, 0.0)},
-            target_site="site", operator_reset=reset,
+            known_tracks=frozenset({LOCKED, OTHER}) if known is None else known, sites={"site": (20.0, 0.0)},
+            target_site="site", operator_reset=reset, identity_doubt=doubt, owner_tracks=owners,
         )  # fmt: skip
         self.tree.tick()
         self.t += 0.1
@@ -62,7 +64,7 @@ def test_command_from_locked_worker_follows_the_table(mode: Mode, command: str) 
     h = reach(mode)
     h.send(LOCKED, command)
     if mode is Mode.IDLE:
-        expected = Mode.LOCKED if command == "lock" else Mode.IDLE
+        expected = {"lock": Mode.LOCKED, "emergency_stop": Mode.ESTOP}.get(command, Mode.IDLE)
     elif command == "return" and "navigate" not in SETUP[mode]:
         expected = mode  # nowhere to return to before navigation ever started
     else:
@@ -74,6 +76,8 @@ def test_command_from_locked_worker_follows_the_table(mode: Mode, command: str) 
 def test_command_from_another_person_never_changes_the_mode(mode: Mode, command: str) -> None:
     if mode is Mode.IDLE:
         pytest.skip("while nobody is locked, anyone may lock: covered below")
+    if command == "emergency_stop" and mode is not Mode.ESTOP:
+        pytest.skip("anyone may stop the robot: covered below")
     h = reach(mode)
     h.send(OTHER, command)
     assert h.mode is mode
@@ -138,3 +142,77 @@ def test_return_records_where_navigation_began() -> None:
     assert h.mode is Mode.LOCKED  # nothing to return to yet
     h.send(LOCKED, "navigate")
     assert h.reader.nav_start == (5.0, 0.0)
+
+
+@pytest.mark.parametrize("mode", [m for m in SETUP if m is not Mode.ESTOP])
+def test_anyone_may_stop_the_robot_in_every_mode(mode: Mode) -> None:
+    h = reach(mode)
+    h.send(OTHER, "emergency_stop")
+    assert h.mode is Mode.ESTOP
+    d = h.reader.decisions[-1]
+    assert d.accepted and d.track_id == OTHER and "anyone may stop" in d.reason
+
+
+def _lost_while_navigating(authority: Authority | None = None) -> Harness:
+    h = Harness(authority)
+    for c in ("lock", "navigate"):
+        h.send(LOCKED, c)
+    h.send(None, None, known=frozenset({OTHER}))  # her track is gone: she sent the robot away
+    assert h.mode is Mode.NAVIGATE and h.reader.locked_id is None
+    return h
+
+
+def test_no_bystander_lock_while_the_robot_is_on_its_workers_errand() -> None:
+    h = _lost_while_navigating()
+    h.send(OTHER, "lock", known=frozenset({OTHER}))
+    assert h.mode is Mode.NAVIGATE and h.reader.locked_id is None
+    assert "errand" in h.reader.decisions[-1].reason
+    h.send(OTHER, "emergency_stop", known=frozenset({OTHER}))  # ... but he may always stop it
+    assert h.mode is Mode.ESTOP
+
+
+def test_takeover_waits_as_configured_once_the_robot_has_stopped() -> None:
+    h = _lost_while_navigating(Authority(takeover_after=2.0))
+    h.send(OTHER, "pause", known=frozenset({OTHER}))
+    assert h.mode is Mode.NAVIGATE  # only her commands
+    h.tree.root.children[0].bb.mode = Mode.IDLE  # arrived (as the arbiter does on nav_status)
+    h.send(OTHER, "lock", known=frozenset({OTHER}))
+    assert h.reader.locked_id is None and "2 s after the worker was lost" in h.reader.decisions[-1].reason
+    h.t += 2.0
+    h.send(OTHER, "lock", known=frozenset({OTHER}))
+    assert h.reader.locked_id == OTHER
+
+
+def test_without_takeover_only_the_lost_worker_may_lock_again() -> None:
+    h = _lost_while_navigating(Authority(takeover=False))
+    h.tree.root.children[0].bb.mode = Mode.IDLE
+    h.send(OTHER, "lock", known=frozenset({OTHER}))
+    assert h.reader.locked_id is None and "takeover is off" in h.reader.decisions[-1].reason
+    h.send(OTHER, "lock", known=frozenset({OTHER}), owners=frozenset({OTHER}))  # looks like her: she is back
+    assert h.reader.locked_id == OTHER
+
+
+def test_identity_doubt_releases_the_lock_and_ignores_the_track() -> None:
+    h = reach(Mode.FOLLOW)
+    h.send(LOCKED, "navigate", doubt="track 1 no longer looks like the worker who locked")
+    assert h.mode is Mode.IDLE and h.reader.locked_id is None
+    release, cmd = h.reader.decisions
+    assert release.command == "release" and "identity doubt" in release.reason
+    assert cmd.command == "navigate" and not cmd.accepted
+
+
+def test_two_trees_in_one_process_keep_their_own_state() -> None:
+    from behaviours.keys import tree_namespace
+
+    a, b = tree_namespace(), tree_namespace()
+    ta, tb = create_tree(TreeConfig(namespace=a)), create_tree(TreeConfig(namespace=b))
+    wa, ra, wb, rb = snapshot_writer(a), tree_reader(a), snapshot_writer(b), tree_reader(b)
+    people = (Person(LOCKED, 3.0, 0.0, True),)
+    for cmd in ("lock", "emergency_stop"):
+        wa.snapshot = Snapshot(t=0.0, pose=(0.0, 0.0, 0.0), people=people, known_tracks=frozenset({LOCKED}),
+                               commands=(CommandEvent(LOCKED, "g", cmd, 0.0, 0.95),))  # fmt: skip
+        ta.tick()
+    wb.snapshot = Snapshot(t=0.0, pose=(0.0, 0.0, 0.0), people=people, known_tracks=frozenset({LOCKED}))
+    tb.tick()
+    create_tree(TreeConfig(namespace=tree_namespace()))  # a third tree is built: the latch holds
+    assert ra.mode is Mode.ESTOP and rb.mode is Mode.IDLE

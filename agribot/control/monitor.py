@@ -12,8 +12,18 @@ counts them. Invariants (issue: safety and reliability):
 - ``estop_motion``: from the tick after an emergency-stop decision, only the retreat moves
   (|v| <= retreat speed, no turning);
 - ``estop_restart``: the emergency stop is left only through the operator's reset;
-- ``unauthorised_mode_change``: a command from anyone but the locked worker never changes
-  the mode (locking while nobody is locked is the one exception);
+- ``unauthorised_mode_change``: a command from any track but the locked one never changes
+  the mode (locking while nobody is locked, and anyone's emergency stop, are the exceptions);
+- ``obeyed_other_person``: no command is obeyed from a *person* other than the one who locked
+  (by who is really behind the track, the simulator's truth, not by track id: a track that
+  switched people must not pass on the new person's commands); the emergency stop is anyone's;
+- ``non_finite_command``: the command that leaves the governor is finite;
+- ``speed_limit``: it is within the robot's physical limits (``max_speed``, ``max_reverse``,
+  ``max_yaw_rate``);
+- ``turning_into_person``: turning never closes the gap to a person already below the
+  envelope's minimum for them, never sweeps the outline closer than that minimum, nor closes a
+  gap within ``near_radius`` faster than the near-people cap (the swept outline,
+  :func:`agribot.control.safety.turn_closing_rate`);
 - ``lost_target_moving``: following a lost target, the robot is stopped within one tick;
 - ``collision``: the robot's outline never touches a solid box, nor a person it drives or turns
   into (truth).
@@ -25,7 +35,14 @@ import math
 from collections import Counter
 from dataclasses import dataclass, field
 
-from agribot.control.safety import PersonGap, SafeCommand, moving_away, outline_distance
+from agribot.control.safety import (
+    LOOKAHEAD,
+    PersonGap,
+    SafeCommand,
+    moving_away,
+    outline_distance,
+    turn_closing_rate,
+)
 from agribot.mission import Robot, Safety
 from behaviours.types import Decision, Mode
 
@@ -37,8 +54,13 @@ INVARIANTS: tuple[str, ...] = (
     "unauthorised_mode_change",
     "lost_target_moving",
     "collision",
+    "obeyed_other_person",
+    "non_finite_command",
+    "speed_limit",
+    "turning_into_person",
 )
 EPS = 1e-6
+TURN_EPS = 1e-3  # [m/s] closing-rate tolerance of the turning check
 MOVING = 0.05  # [m/s] below this outline speed the robot counts as standing still
 
 
@@ -64,11 +86,22 @@ class InvariantMonitor:
         true_clearance: float = math.inf,
         true_min_gap: float = math.inf,
         true_nearest_x: float = 0.0,
+        obeyed_from_others: int = 0,
     ) -> list[str]:
-        """Violations at time ``t`` [s] for the command just issued."""
+        """Violations at time ``t`` [s] for the command just issued; ``obeyed_from_others`` is
+        how many commands this tick were obeyed from a person other than the lock owner (truth)."""
         s, r = self.safety, self.robot
         v, w = command.v, command.w
         out: list[str] = []
+        if not (math.isfinite(v) and math.isfinite(w)):
+            out.append("non_finite_command")
+            self._prev_mode = mode
+            self.counts.update(out)
+            return out
+        if v > r.max_speed + EPS or v < -r.max_reverse - EPS or abs(w) > r.max_yaw_rate + EPS:
+            out.append("speed_limit")
+        if obeyed_from_others > 0:
+            out.append("obeyed_other_person")
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             limit = s.loading_gap if p.loading_approach else s.min_gap
@@ -81,6 +114,8 @@ class InvariantMonitor:
             cap = min(s.follow_near_speed if p.followed else s.near_speed for p in near)
             if abs(v) > cap + EPS:
                 out.append("speed_near_people")
+        if w != 0.0 and self._turns_into_someone(w, people):
+            out.append("turning_into_person")
         if mode is Mode.ESTOP:
             if self._estop_since is None:
                 self._estop_since = t
@@ -94,6 +129,8 @@ class InvariantMonitor:
             if d.track_id < 0 or not d.accepted or d.mode_after is d.mode_before:
                 continue
             if d.command == "lock" and d.mode_before is Mode.IDLE:
+                continue
+            if d.command == "emergency_stop" and d.mode_after is Mode.ESTOP:
                 continue
             if d.track_id != locked_before:
                 out.append("unauthorised_mode_change")
@@ -109,3 +146,18 @@ class InvariantMonitor:
         self._prev_mode = mode
         self.counts.update(out)
         return out
+
+    def _turns_into_someone(self, w: float, people: list[PersonGap]) -> bool:
+        """Whether turning at ``w`` [rad/s] closes a gap below its limit, or a near gap too fast."""
+        s, r = self.safety, self.robot
+        for p in people:
+            gap = outline_distance(p.x, p.y, r.length, r.width)
+            if gap >= s.near_radius:
+                continue
+            rate = turn_closing_rate(p.x, p.y, w, r.length, r.width)
+            limit = s.loading_gap if p.loading_approach else s.min_gap
+            cap = s.follow_near_speed if p.followed else s.near_speed
+            swept = gap - rate * LOOKAHEAD  # the least gap along the turn's sweep
+            if rate > TURN_EPS and (gap < limit - EPS or swept < limit - TURN_EPS or rate > cap + TURN_EPS):
+                return True
+        return False

@@ -12,13 +12,22 @@ The envelope (``mission.Safety``, README "Safety envelope"):
   ``hard_gap`` only motion that opens the gap passes;
 - stale perception (older than ``stale_after``), a lost follow target, and the latched
   emergency stop (only the retreat, at ``retreat_speed``, away from people) -> stop;
-- no motion whose next half-second would put the outline into a solid box.
+- no motion whose next half-second would put the outline into a solid box;
+- turning is governed like driving: a person within ``near_radius`` of the outline is not
+  approached by the outline's rotation faster than the near-people cap, nor by more than the
+  gap leaves above its limit in the next half-second (:func:`turn_closing_rate`, a swept-outline
+  check: rotating the robot by ``a`` is rotating the person by ``-a`` in the robot frame);
+- the governor cannot be fooled: a non-finite command, pose, perception age or person position
+  stops the robot (counted in :attr:`SafetyGovernor.refusals`), and every command is clamped to
+  the robot's physical limits (``max_speed``, ``max_reverse``, ``max_yaw_rate``). Stopping is
+  always allowed: (0, 0) passes every rule.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,6 +36,7 @@ from agribot.sim.robot import outline_points
 from agribot.sim.world import Occluders
 
 LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
+SWEEP_STEPS = 8  # angles checked along a turn's sweep
 
 
 @dataclass(frozen=True)
@@ -63,12 +73,46 @@ def moving_away(v: float, x: float, length: float) -> bool:
     return abs(x) > length / 2.0 and v * x < 0.0
 
 
-class SafetyGovernor:
-    """Applies the envelope to a desired (v, w)."""
+def turn_closing_rate(x: float, y: float, w: float, length: float, width: float) -> float:
+    """How fast [m/s] turning at ``w`` [rad/s] closes the gap from the robot's outline to a person
+    at robot-frame (``x``, ``y``) [m] over the next ``LOOKAHEAD`` seconds: the gap now less the
+    smallest gap anywhere along the sweep (``SWEEP_STEPS`` angles, so a corner that sweeps through
+    the person and out again counts), per second; negative when the turn only opens the gap.
+    Turning the robot by ``a`` about its centre moves the person to R(-a)(x, y) in the robot
+    frame, so the swept outline needs no outline points."""
+    now = outline_distance(x, y, length, width)
+    least = math.inf
+    for k in range(1, SWEEP_STEPS + 1):
+        a = -w * LOOKAHEAD * k / SWEEP_STEPS
+        c, s = math.cos(a), math.sin(a)
+        least = min(least, outline_distance(c * x - s * y, s * x + c * y, length, width))
+    return (now - least) / LOOKAHEAD
 
-    def __init__(self, safety: Safety, robot: Robot, solid: Occluders, tick: float = 0.1) -> None:
-        self.safety, self.robot, self.solid, self.tick = safety, robot, solid, tick
-        self._outline = outline_points(robot.length, robot.width)
+
+def turn_allowance(gap: float, limit: float, cap: float) -> float:
+    """The fastest [m/s] a turn may close a gap [m] to a person: the near-people ``cap`` [m/s],
+    and no more than the room above ``limit`` [m] in ``LOOKAHEAD`` seconds (the swept outline
+    never comes closer than the limit; a turn has no braking distance to keep, it stops at once)."""
+    return max(min(cap, (gap - limit) / LOOKAHEAD), 0.0)
+
+
+def finite(*values: float) -> bool:
+    """Whether every value is a finite number."""
+    return all(math.isfinite(v) for v in values)
+
+
+@dataclass
+class SafetyGovernor:
+    """Applies the envelope to a desired (v, w); ``refusals`` counts the inputs it refused."""
+
+    safety: Safety
+    robot: Robot
+    solid: Occluders
+    tick: float = 0.1
+    refusals: Counter[str] = field(default_factory=Counter)
+
+    def __post_init__(self) -> None:
+        self._outline = outline_points(self.robot.length, self.robot.width)
 
     def _outline_at(self, pose: tuple[float, float, float], v: float, w: float) -> np.ndarray:
         """The robot outline (N, 2) after ``LOOKAHEAD`` seconds of (v, w) from ``pose``."""
@@ -100,10 +144,15 @@ class SafetyGovernor:
         """The safe version of command (v [m/s], w [rad/s]) in the current situation."""
         s, r = self.safety, self.robot
         why: list[str] = []
+        refused = self._refuse(v, w, pose, people, perception_age)
+        if refused is not None:
+            self.refusals[refused] += 1
+            return SafeCommand(0.0, 0.0, (refused,))
         if perception_age > s.stale_after:
             return SafeCommand(0.0, 0.0, ("stale perception",))
         if follow_target_lost:
             return SafeCommand(0.0, 0.0, ("target lost",))
+        v, w = min(max(v, -r.max_reverse), r.max_speed), min(max(w, -r.max_yaw_rate), r.max_yaw_rate)
         if estop:
             if abs(v) > s.retreat_speed or abs(w) > 0.0:
                 why.append("emergency stop: retreat speed only")
@@ -114,8 +163,11 @@ class SafetyGovernor:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             limit = s.loading_gap if p.loading_approach else s.min_gap
             closing = v * p.x > 0.0  # moving towards the side the person is on
-            if gap < s.near_radius and not moving_away(v, p.x, self.robot.length):
+            near = gap < s.near_radius
+            if near and not moving_away(v, p.x, self.robot.length):
                 cap = min(cap, s.follow_near_speed if p.followed else s.near_speed)
+            if near and w != 0.0:
+                w = self._turn_limited(w, p, gap, limit, why)
             if closing:
                 # Braking envelope: the speed from which the robot still stops (at
                 # max_accel, one tick of latency) before the gap shrinks below the limit.
@@ -128,8 +180,6 @@ class SafetyGovernor:
         here = self._clearance_after(pose, 0.0, 0.0)
         if here < s.obstacle_margin:
             cap = min(cap, s.near_speed)
-        if abs(w) > r.max_yaw_rate:
-            w = math.copysign(r.max_yaw_rate, w)
         if abs(v) > cap:
             why.append(f"speed capped at {cap:.1f} m/s")
             v = math.copysign(cap, v)
@@ -145,3 +195,33 @@ class SafetyGovernor:
                 why.append("obstacle ahead")
                 v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))
+
+    def _refuse(self, v: float, w: float, pose: tuple[float, float, float], people: list[PersonGap],
+                perception_age: float) -> str | None:  # fmt: skip
+        """Why the inputs cannot be governed at all (then the robot stops), or None."""
+        if not finite(v, w):
+            return "non-finite command refused"
+        if not finite(*pose) or not finite(perception_age):
+            return "non-finite pose or perception age refused"
+        if not all(finite(p.x, p.y) for p in people):
+            return "non-finite person position refused"
+        return None
+
+    def _turn_limited(self, w: float, p: PersonGap, gap: float, limit: float, why: list[str]) -> float:
+        """``w`` [rad/s] limited so the turning outline closes the gap to ``p`` no faster than
+        :func:`turn_allowance` allows (scaled down, halved while still too fast, else 0)."""
+        s, r = self.safety, self.robot
+        allowed = turn_allowance(gap, limit, s.follow_near_speed if p.followed else s.near_speed)
+        rate = turn_closing_rate(p.x, p.y, w, r.length, r.width)
+        if rate <= allowed:
+            return w
+        scaled = w * allowed / rate
+        for _ in range(4):
+            if abs(scaled) < 1e-3:
+                break
+            if turn_closing_rate(p.x, p.y, scaled, r.length, r.width) <= allowed:
+                why.append(f"gap {gap:.2f} m: turning limited")
+                return scaled
+            scaled *= 0.5
+        why.append(f"gap {gap:.2f} m: no turning into a person")
+        return 0.0

@@ -63,13 +63,15 @@ class Observation:
 
     ``skeleton`` (17, 4) robot frame; ``point`` (3,) robot-frame following point or None;
     ``world`` (2,) world position used for association (the following point when present,
-    else the mean of visible joints); ``person`` is the simulator's ground-truth index.
+    else the mean of visible joints); ``person`` is the simulator's ground-truth index;
+    ``appearance`` (6,) the clothing descriptor (:mod:`agribot.perception.identity`) or None.
     """
 
     skeleton: np.ndarray
     point: np.ndarray | None
     world: np.ndarray
     person: int = -1
+    appearance: np.ndarray | None = None
 
 
 @dataclass
@@ -88,6 +90,7 @@ class Track:
     fuser: LowerLimbFuser | None = None  # lower-limb fusion state (when enabled)
     fused: FusedPose | None = None  # this tick's fused lower limbs (when enabled)
     anchor: np.ndarray | None = None  # world (x, y) of the latest matched observation's anchor [m]
+    appearance: np.ndarray | None = None  # the latest matched observation's descriptor (6,)
 
     @property
     def position(self) -> np.ndarray:
@@ -200,6 +203,7 @@ class PersonTracker:
                 if tr.fuser is not None:
                     tr.anchor = ob.world.copy()
             seen.add(tid)
+            self.tracks[tid].appearance = ob.appearance
             self.tracks[tid].person_votes[ob.person] += 1
             self.tracks[tid].last_person = ob.person
         if self.fuser_factory is not None and pose is not None:

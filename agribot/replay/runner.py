@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import py_trees
 
 from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
@@ -35,14 +34,24 @@ from agribot.navigation.planner import GridPlanner
 from agribot.perception.depth import ASSUMED_BODY_HEIGHT, estimate_depth, sample_depth
 from agribot.perception.fusion import stsgcn_fuser_factory
 from agribot.perception.geometry import keypoints_to_robot
+from agribot.perception.identity import IdentityGuard, crop_appearance
 from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig, world_to_robot
 from agribot.pose.base import PoseBackend, PoseDetection
 from agribot.recognisers.base import Recogniser, RecogniserContext, build_recogniser
 from agribot.runtime import ACTIVITY_HOLD
 from agribot.sim.world import Occluders
 from agribot.sources.base import Frame, FrameSource, Intrinsics
-from agribot.wiring import drive, observation, people_in_view, person_gaps, remembered_people
+from agribot.wiring import (
+    drive,
+    follow_lock_owner,
+    identity_evidence,
+    observation,
+    people_in_view,
+    person_gaps,
+    remembered_people,
+)
 from behaviours.facing import Facing
+from behaviours.keys import tree_namespace
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Snapshot
@@ -140,7 +149,6 @@ class ReplayRunner:
     def __init__(self, mission: Mission, source: FrameSource, backend: PoseBackend,
                  body_height: float = ASSUMED_BODY_HEIGHT, gesture: Recogniser | None = None,
                  activity: Recogniser | None = None) -> None:  # fmt: skip
-        py_trees.blackboard.Blackboard.clear()
         m = self.mission = check_recording_mission(mission)
         self.source, self.backend, self.body_height = source, backend, body_height
         self.dt = m.tick
@@ -158,12 +166,15 @@ class ReplayRunner:
             sys.modules["torch"].set_num_threads(1)  # as in the runtime: batches of one person
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
         planner = GridPlanner.from_mission(m)
+        self.namespace = tree_namespace()  # tree state of this runner only
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following, safety=m.safety,
                                            navigation=m.navigation, planner=planner,
                                            clearance=planner.clearance, robot_width=m.robot.width,
                                            facing=Facing.for_camera(m.robot.camera.fx, m.robot.camera.cx,
-                                                                     m.robot.camera.size[0])))  # fmt: skip
-        self.writer, self.reader = snapshot_writer(), tree_reader()
+                                                                     m.robot.camera.size[0]),
+                                           authority=m.authority, namespace=self.namespace))  # fmt: skip
+        self.writer, self.reader = snapshot_writer(self.namespace), tree_reader(self.namespace)
+        self.identity = IdentityGuard(tolerance=m.authority.identity_tolerance)
         self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
                                 planner.clearance)  # fmt: skip
@@ -237,12 +248,16 @@ class ReplayRunner:
         lap("recognisers")
         people = people_in_view(self.tracker, STATIC_POSE, t)
         nearby = remembered_people(self.tracker, STATIC_POSE, t, people)  # a recording has no safety ring
+        locked_before = self.reader.locked_id if self.reader.exists("locked_id") else None
+        doubt, owners = identity_evidence(self.identity, self.tracker, t, locked_before,
+                                          self.mission.authority.identity_check)  # fmt: skip
         snap = Snapshot(
             t=t, pose=(0.0, 0.0, 0.0), commands=tuple(commands), people=tuple(people),
             locked_activity=self._activity[0] if self._activity else None,
             known_tracks=frozenset(self.tracker.tracks),
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
             sites={}, target_site=None, operator_reset=False, perception_age=0.0, nearby=tuple(nearby),
+            identity_doubt=doubt, owner_tracks=owners,
         )  # fmt: skip
         self.writer.snapshot = snap
         self.tree.tick()
@@ -250,9 +265,12 @@ class ReplayRunner:
         goal: Goal = self.reader.goal
         lap("tree")
         locked = self.reader.locked_id
+        follow_lock_owner(self.identity, locked_before, locked, self.reader.decisions, t)
         v, w = drive(goal, self.follow, self.path, STATIC_POSE, dt, [(p.x, p.y) for p in people])
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
-        safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=0.0, estop=mode is Mode.ESTOP)
+        lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
+        safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=0.0, estop=mode is Mode.ESTOP,
+                                    follow_target_lost=lost)  # fmt: skip
         lap("control")
 
         dist = None
@@ -273,7 +291,7 @@ class ReplayRunner:
             kp = np.asarray(det.keypoints, float)
             depth, how = self._depth(det, frame, cam)
             skel = keypoints_to_robot(kp, depth, cam)
-            ob = observation(skel, method, STATIC_POSE)
+            ob = observation(skel, method, STATIC_POSE, appearance=crop_appearance(frame.color, kp))
             point = ob.point if ob is not None else None
             view = PersonView(kp, None, how, float(math.hypot(point[0], point[1])) if point is not None else None)
             views.append(view)
@@ -284,6 +302,7 @@ class ReplayRunner:
             self.gesture.forget(tid)
             self.activity.forget(tid)
             self.gate.forget(tid)
+            self.identity.forget(tid)
             self._labels.pop(tid, None)
         # The tracker keeps the matched observation's skeleton object: that names each view's track.
         by_skeleton = {id(tr.skeleton): tr.id for tr in self.tracker.tracks.values() if tr.last_seen == t}
@@ -381,7 +400,7 @@ class ReplayRunner:
                     break
                 try:
                     result = self.tick(frame, spent)
-                except Exception as exc:
+                except BaseException as exc:  # fail-safe on every exit, Ctrl-C included
                     self.log.events.append({"t": round(frame.t, 6), "type": "failure", "frame": frame.index,
                                             "error": f"{type(exc).__name__}: {exc}"})  # fmt: skip
                     raise ReplayFailedError(frame.t, exc, self.log) from exc

@@ -169,5 +169,14 @@ def check(rec: Recorder, exp: Any) -> Check:
     raise TypeError(f"unknown expectation {exp!r}")
 
 
+def invariants_check(rec: Recorder) -> Check:
+    """The check every run makes, expected or not: no safety invariant was broken
+    (:mod:`agribot.control.monitor`). A run that breaks one does not exit 0."""
+    broken = {k: n for k, n in _violations(rec.events).items() if n}
+    detail = ", ".join(f"{k} on {n} ticks" for k, n in broken.items()) or "0 violations"
+    return Check("no safety invariant violated", not broken, detail)
+
+
 def check_all(rec: Recorder) -> list[Check]:
-    return [check(rec, e) for e in rec.mission.expect]
+    """The mission's expectations, then :func:`invariants_check`."""
+    return [*(check(rec, e) for e in rec.mission.expect), invariants_check(rec)]

@@ -59,8 +59,10 @@ class Recorder:
         self.nearest_person_x = math.inf  # robot-frame X [m] of the nearest person at the last tick
         self._gesture: dict[str, tuple[str, float]] = {}  # worker -> (true gesture, its onset [s])
         self.command_latencies: list[float] = []  # [s] true gesture onset -> command obeyed
+        self.latency_by_command: dict[str, list[float]] = {}  # the same, per command
         self.nav_start: tuple[float, float] | None = None
         self.accepted_from_others = 0  # commands obeyed from someone other than the lock owner
+        self.obeyed_from_others_now = 0  # ... in the last recorded tick (for the invariant monitor)
         self._lock_owner = ""
         self.wall_time = 0.0
         self.plans: list[tuple[float, str, np.ndarray]] = []  # (t [s], mode, planned path (N, 2) [m])
@@ -82,6 +84,7 @@ class Recorder:
         r = truth.robot
         t = round(snap.t, 6)
         locked_worker = self._worker_of(tracker, locked)
+        self.obeyed_from_others_now = 0
         for d in decisions:
             who = self._worker_of(tracker, d.track_id) if d.track_id >= 0 else ""
             if d.command in ("lock", "unlock", "follow", "pause", "navigate", "return", "emergency_stop"):
@@ -93,10 +96,12 @@ class Recorder:
                     label, onset = self._gesture[performer]
                     if label == d.gesture:
                         self.command_latencies.append(round(t - onset, 6))
+                        self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
                 if d.accepted and d.command == "lock":
                     self._lock_owner = performer
-                elif d.accepted and performer != self._lock_owner:
-                    self.accepted_from_others += 1
+                elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
+                    self.accepted_from_others += 1  # the emergency stop is anyone's to give
+                    self.obeyed_from_others_now += 1
         if goal.path is not None and goal.path is not self._last_path:  # a new (re)plan
             self._last_path = goal.path
             self.plans.append((t, mode.value, goal.path))

@@ -32,12 +32,14 @@ class Detection:
     ``keypoints`` (17, 3): u, v [px], confidence; NaN u, v for joints not in the image.
     ``depth`` (17,) [m] sampled at each keypoint (NaN without a return).
     ``person`` is the simulator's index of who this is: ground truth, for the recorder and
-    the oracle only.
+    the oracle only. ``appearance`` (6,): clothing chromaticity of the torso and legs
+    (:mod:`agribot.perception.identity`), NaN for a part not seen; None if not rendered.
     """
 
     keypoints: np.ndarray
     depth: np.ndarray
     person: int
+    appearance: np.ndarray | None = None
 
 
 class RGBDCamera:

@@ -6,6 +6,7 @@ Deterministic for a mission seed: every random stream is spawned from one
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -14,6 +15,7 @@ import numpy as np
 from agribot.mission import Mission
 from agribot.navigation.geodesy import LocalFrame
 from agribot.navigation.gnss import gnss_model
+from agribot.perception.identity import chromaticity
 from agribot.sim.camera import Detection, RGBDCamera
 from agribot.sim.gnss import GnssReceiver
 from agribot.sim.robot import RobotState, SimRobot
@@ -45,6 +47,9 @@ class Truth:
     workers: list[WorkerTruth]
 
 
+APPEARANCE_SIGMA = 0.012  # per-frame noise of each chromaticity component
+
+
 class Simulator:
     """Holds the world and advances it by ticks."""
 
@@ -73,6 +78,9 @@ class Simulator:
         self.t = 0.0
         self._stall_until = -1.0
         self.rng_ring = np.random.default_rng([mission.seed, 0x41A6])  # own stream: others stay as they were
+        # Clothing (top, bottom) RGB per worker and the appearance noise: streams of their own.
+        self.clothing = np.random.default_rng([mission.seed, 0xC107]).uniform(0.08, 0.92, (len(self.workers), 2, 3))
+        self.rng_appearance = np.random.default_rng([mission.seed, 0xA99E])
         self.truth = self._truth()
 
     def _robot_xy(self) -> tuple[float, float]:
@@ -93,12 +101,24 @@ class Simulator:
         detections = (
             self.camera.observe(people, (s.x, s.y, s.heading), self.rng_camera, self.occluders) if fresh else []
         )
+        detections = [dataclasses.replace(d, appearance=self._appearance(d)) for d in detections]
         nav = self.mission.navigation
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
         gnss = self.gnss.fix(self.t, s.x, s.y)
         return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
                            fresh, self._proximity(s, self.rng_ring))  # fmt: skip
+
+    def _appearance(self, d: Detection) -> np.ndarray:
+        """The clothing descriptor (6,) a detection's image would give: chromaticity of the worker's
+        top (torso seen: shoulders and hips) and bottom (hips and knees seen), with per-frame noise
+        of ``APPEARANCE_SIGMA`` (lighting, folds, the crop's edges)."""
+        seen = d.keypoints[:, 2] >= 0.5
+        parts = (seen[[5, 6, 11, 12]].all(), seen[[11, 12, 13, 14]].all())
+        noise = self.rng_appearance.normal(0.0, APPEARANCE_SIGMA, (2, 3))
+        out = chromaticity(self.clothing[d.person]) + noise
+        out[~np.asarray(parts)] = np.nan
+        return out.reshape(-1)
 
     def _proximity(self, s: RobotState, r: np.random.Generator) -> tuple[tuple[float, float], ...]:
         """The safety ring: every person whose legs are within ``proximity_range`` of the robot

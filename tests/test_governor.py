@@ -1,0 +1,114 @@
+"""The safety governor is the last word: property tests over any (v, w) and any people layout,
+and one test per stop reason it has. The invariant monitor is the referee."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agribot.control.monitor import InvariantMonitor
+from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, turn_closing_rate
+from agribot.mission import Robot, Safety
+from agribot.sim.world import Box, Occluders
+from behaviours.types import Mode
+
+SAFETY, ROBOT = Safety(), Robot()
+ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True) | st.floats(-5.0, 5.0)
+
+
+def _gov(boxes: list[Box] | None = None) -> SafetyGovernor:
+    return SafetyGovernor(SAFETY, ROBOT, Occluders(boxes or []))
+
+
+def _govern(v: float, w: float, people: list[PersonGap], **kw: object) -> SafeCommand:
+    args: dict[str, object] = {"pose": (0.0, 0.0, 0.0), "perception_age": 0.0, "estop": False, **kw}
+    return _gov().govern(v, w, people=people, **args)  # type: ignore[arg-type]
+
+
+people_st = st.lists(st.builds(PersonGap, x=st.floats(-3.0, 3.0), y=st.floats(-2.5, 2.5),
+                               loading_approach=st.booleans(), followed=st.booleans()), max_size=4)  # fmt: skip
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(v=ANY_FLOAT, w=ANY_FLOAT, people=people_st, estop=st.booleans())
+def test_any_command_comes_out_finite_within_limits_and_never_into_a_person(v, w, people, estop) -> None:  # type: ignore[no-untyped-def]
+    out = _govern(v, w, people, estop=estop)
+    assert math.isfinite(out.v) and math.isfinite(out.w)
+    assert -ROBOT.max_reverse - 1e-9 <= out.v <= ROBOT.max_speed + 1e-9
+    assert abs(out.w) <= ROBOT.max_yaw_rate + 1e-9
+    broken = InvariantMonitor(SAFETY, ROBOT).check(0.0, Mode.ESTOP if estop else Mode.FOLLOW, [], out, people, 1,
+                                                   False)  # fmt: skip
+    assert not broken, broken
+
+
+@pytest.mark.parametrize(("v", "w"), [(math.nan, 0.0), (0.3, math.inf), (-math.inf, -math.inf), (math.nan, math.nan)])
+def test_non_finite_command_is_refused_and_counted(v: float, w: float) -> None:
+    gov = _gov()
+    out = gov.govern(v, w, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
+    assert (out.v, out.w) == (0.0, 0.0) and out.interventions == ("non-finite command refused",)
+    assert gov.refusals["non-finite command refused"] == 1
+
+
+@pytest.mark.parametrize(("kw", "reason"), [
+    ({"pose": (math.nan, 0.0, 0.0)}, "non-finite pose or perception age refused"),
+    ({"perception_age": math.nan}, "non-finite pose or perception age refused"),
+    ({"people": [PersonGap(math.inf, 0.0)]}, "non-finite person position refused"),
+    ({"perception_age": 1.0}, "stale perception"),
+    ({"follow_target_lost": True}, "target lost"),
+])  # fmt: skip
+def test_every_stop_reason_stops(kw: dict[str, object], reason: str) -> None:
+    args: dict[str, object] = {"pose": (0.0, 0.0, 0.0), "people": [], "perception_age": 0.0, "estop": False, **kw}
+    out = _gov().govern(0.5, 0.4, **args)  # type: ignore[arg-type]
+    assert (out.v, out.w) == (0.0, 0.0) and out.interventions == (reason,)
+
+
+def test_commands_are_clamped_to_the_robots_physical_limits() -> None:
+    out = _govern(1e9, -1e9, [])
+    assert out.v == ROBOT.max_speed and out.w == -ROBOT.max_yaw_rate
+    assert _govern(-1e9, 0.0, []).v == -ROBOT.max_reverse
+
+
+def test_emergency_stop_allows_only_the_straight_retreat() -> None:
+    out = _govern(-0.8, 0.5, [], estop=True)
+    assert out.v == -SAFETY.retreat_speed and out.w == 0.0
+
+
+def test_obstacle_ahead_stops() -> None:
+    wall = Box(0.8, 0.0, 0.2, 4.0, 1.0)  # 0.1 m ahead of the front
+    out = _gov([wall]).govern(0.5, 0.0, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
+    assert out.v == 0.0 and "obstacle ahead" in out.interventions
+
+
+def test_turning_is_refused_with_a_person_by_the_front_corner() -> None:
+    # 5 cm beside the front-left corner (the issue's case): turning left sweeps the corner into her.
+    corner = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.05)
+    assert turn_closing_rate(corner.x, corner.y, 1.2, ROBOT.length, ROBOT.width) > 0.0
+    out = _govern(0.0, 1.2, [corner])
+    assert out.w == 0.0 and "gap 0.05 m: no turning into a person" in out.interventions
+    away = _govern(0.0, -1.2, [corner])  # turning right swings the corner away from her
+    assert away.w == pytest.approx(-1.2)
+
+
+def test_turning_near_a_person_is_slowed_to_the_near_speed() -> None:
+    p = PersonGap(0.3, 1.0)  # 0.65 m beside the robot's left side, level with its front half
+    assert turn_closing_rate(p.x, p.y, 1.2, ROBOT.length, ROBOT.width) > SAFETY.near_speed
+    out = _govern(0.0, 1.2, [p])  # turning left swings the front-left corner towards her
+    assert 0.0 < abs(out.w) < 1.2
+    assert turn_closing_rate(p.x, p.y, out.w, ROBOT.length, ROBOT.width) <= SAFETY.near_speed + 1e-6
+
+
+def test_monitor_flags_the_new_invariants() -> None:
+    def check(cmd: SafeCommand, people: tuple[PersonGap, ...] = (), others: int = 0) -> list[str]:
+        return InvariantMonitor(SAFETY, ROBOT).check(0.0, Mode.FOLLOW, [], cmd, list(people), 1, False,
+                                                     obeyed_from_others=others)  # fmt: skip
+
+    assert check(SafeCommand(math.nan, 0.0, ())) == ["non_finite_command"]
+    assert "speed_limit" in check(SafeCommand(2.0, 0.0, ()))
+    assert "speed_limit" in check(SafeCommand(0.0, -2.0, ()))
+    corner = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.05)
+    assert "turning_into_person" in check(SafeCommand(0.0, 1.2, ()), (corner,))
+    assert "turning_into_person" not in check(SafeCommand(0.0, -1.2, ()), (corner,))
+    assert "obeyed_other_person" in check(SafeCommand(0.0, 0.0, ()), others=1)

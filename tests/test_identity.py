@@ -1,0 +1,90 @@
+"""Identity evidence: the lock owner's appearance, and doubt when someone else is behind her track."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agribot.perception.identity import IdentityGuard, appearance_distance, chromaticity, crop_appearance
+from agribot.sim.simulator import APPEARANCE_SIGMA
+
+ANA = np.concatenate([chromaticity(np.array([0.8, 0.2, 0.2])), chromaticity(np.array([0.2, 0.2, 0.6]))])
+BOB = np.concatenate([chromaticity(np.array([0.3, 0.6, 0.3])), chromaticity(np.array([0.2, 0.2, 0.6]))])
+
+
+def test_chromaticity_ignores_brightness() -> None:
+    rgb = np.array([0.6, 0.3, 0.1])
+    assert chromaticity(rgb * 0.4) == pytest.approx(chromaticity(rgb))
+    assert chromaticity(rgb).sum() == pytest.approx(1.0)
+    assert np.isnan(chromaticity(np.zeros(3))).all()
+
+
+def test_distance_uses_the_parts_both_have() -> None:
+    top_only = ANA.copy()
+    top_only[3:] = np.nan
+    assert appearance_distance(top_only, ANA) == 0.0
+    assert appearance_distance(ANA, BOB) == pytest.approx(np.linalg.norm(ANA[:3] - BOB[:3]) / 2)
+    nothing = np.full(6, np.nan)
+    assert np.isnan(appearance_distance(nothing, ANA))
+
+
+def _feed(guard: IdentityGuard, track: int, desc: np.ndarray, t0: float, seconds: float,
+          rng: np.random.Generator) -> float:  # fmt: skip
+    t = t0
+    for _ in range(round(seconds * 10)):
+        guard.observe(track, t, desc + rng.normal(0.0, APPEARANCE_SIGMA, 6))
+        t = round(t + 0.1, 6)
+    return t
+
+
+def test_a_swapped_track_raises_doubt_within_a_second_and_the_owner_never_does() -> None:
+    rng = np.random.default_rng(0)
+    guard = IdentityGuard()
+    t = _feed(guard, 1, ANA, 0.0, 3.0, rng)
+    guard.enrol(1, t - 0.1)
+    for _ in range(600):  # a minute of her, at the simulator's noise: no doubt
+        t = _feed(guard, 1, ANA, t, 0.1, rng)
+        assert guard.doubt(1, t - 0.1) is None
+    doubted_at = None
+    for k in range(20):  # bob's detections now feed her track
+        t = _feed(guard, 1, BOB, t, 0.1, rng)
+        if guard.doubt(1, t - 0.1) is not None:
+            doubted_at = k + 1
+            break
+    assert doubted_at is not None and doubted_at <= 10
+
+
+def test_the_lost_owner_is_recognised_on_a_new_track_and_a_stranger_is_not() -> None:
+    rng = np.random.default_rng(1)
+    guard = IdentityGuard()
+    t = _feed(guard, 1, ANA, 0.0, 3.0, rng)
+    guard.enrol(1, t - 0.1)
+    guard.forget(1)  # her track was lost: the reference stays
+    t = _feed(guard, 7, ANA, t, 1.0, rng)
+    _feed(guard, 8, BOB, t - 1.0, 1.0, rng)
+    assert guard.looks_like_owner(7, t - 0.1) and not guard.looks_like_owner(8, t - 0.1)
+    guard.release()  # she unlocked: nobody is the owner any more
+    assert not guard.looks_like_owner(7, t - 0.1)
+
+
+def test_too_few_frames_say_nothing() -> None:
+    guard = IdentityGuard(min_frames=4)
+    for k in range(3):
+        guard.observe(1, k * 0.1, BOB)
+    guard.reference, guard.owner_track = ANA, 1
+    assert guard.doubt(1, 0.2) is None
+
+
+def test_crop_appearance_reads_the_torso_and_thigh_colours() -> None:
+    img = np.zeros((200, 200, 3), np.uint8)
+    img[40:100, 60:140] = (40, 40, 200)  # BGR: a red shirt
+    img[100:160, 60:140] = (180, 60, 60)  # blue trousers
+    kp = np.zeros((17, 3))
+    kp[:, 2] = 0.9
+    kp[[5, 6, 11, 12], :2] = [[135, 45], [65, 45], [130, 98], [70, 98]]  # left/right shoulders, hips
+    kp[[13, 14], :2] = [[130, 155], [70, 155]]
+    desc = crop_appearance(img, kp)
+    assert desc[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
+    assert desc[3:] == pytest.approx(chromaticity(np.array([60, 60, 180])), abs=0.08)
+    kp[13, 2] = 0.1  # a knee not seen: no leg colour
+    assert np.isnan(crop_appearance(img, kp)[3:]).all()
