@@ -1,22 +1,27 @@
 """The ``agribot`` command line: run, tree, bench, train, eval.
 
-Exit codes of ``agribot run``: 0 every expectation held, 1 one failed (named), 2 the
-mission file is unusable (nothing run, nothing written), 3 the run failed inside a tick
-(the robot was stopped; the events so far are written).
+Exit codes of ``agribot run``: 0 every expectation held, 1 one failed (named) or a safety
+invariant was broken, 2 the
+mission file, an override, an output path or a weights file is unusable (checked before
+the run: nothing run, nothing written), 3 the run failed inside a tick or was interrupted
+(SIGINT/SIGTERM: the robot was stopped; the events so far are written).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import pickle
 import sys
 import time
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
-from agribot.mission import MissionError, load_mission
+from agribot.mission import Mission, MissionError, load_mission, with_overrides
+from agribot.report.output import unwritable
 
 console = Console()
 errors = Console(stderr=True, soft_wrap=True, highlight=False)
@@ -34,6 +39,11 @@ EVALUATORS = {
     "following": "agribot.report.following",
 }
 
+
+#: What building a run may raise for an unusable setup: files (OSError), a recogniser family
+#: (KeyError), options (ValueError), weights files (the loaders' WeightsError classes are
+#: RuntimeErrors naming the file; unpickling and truncation errors as a fallback).
+SETUP_ERRORS = (OSError, ValueError, KeyError, RuntimeError, EOFError, pickle.UnpicklingError)
 
 #: Commands with their own argument parsing: name -> module with ``main(argv) -> int``.
 COMMANDS = {"fuzz": "agribot.fuzz", "soak": "agribot.soak", "sweep": "agribot.sweep", "export": "agribot.export"}
@@ -53,23 +63,29 @@ def _run(args: argparse.Namespace) -> int:
     try:
         mission = load_mission(args.mission) if args.mission else None
     except MissionError as exc:
-        errors.print(f"[bold red]error:[/] {exc}")
+        errors.print(f"[bold red]error:[/] {escape(str(exc))}")
         return 2
     if args.source or (mission is not None and mission.source is not None):  # a recording: agribot/replay
         from agribot.replay.cli import run_source
 
         return run_source(args, mission, Path(args.mission) if args.mission else None)
     assert mission is not None
-    if args.duration is not None:
-        mission = mission.model_copy(update={"duration": args.duration})
-    if args.seed is not None:
-        mission = mission.model_copy(update={"seed": args.seed})
     try:
-        runner = MissionRunner(mission)
-    except (OSError, ValueError, KeyError) as exc:
-        errors.print(f"[bold red]error:[/] cannot set up {args.mission}: {exc}")
+        mission = _overridden(mission, args)
+    except MissionError as exc:
+        errors.print(f"[bold red]error:[/] {escape(str(exc))}")
         return 2
     out = Path(args.out) if args.out else Path("runs") / mission.name
+    problems = _output_problems(args, out)
+    if problems:
+        for p in problems:
+            errors.print(f"[bold red]error:[/] cannot write outputs: {escape(p)}")
+        return 2
+    try:
+        runner = MissionRunner(mission)
+    except SETUP_ERRORS as exc:  # e.g. a missing, truncated or wrong-model weights file (the message names it)
+        errors.print(f"[bold red]error:[/] cannot set up {escape(str(args.mission))}: {escape(str(exc))}")
+        return 2
     shown = 0
     t0 = time.perf_counter()
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
@@ -113,6 +129,20 @@ def _run(args: argparse.Namespace) -> int:
     for c in failed:
         console.print(f"[bold red]FAILED[/] {c.name}: {c.detail}")
     return 1 if failed else 0
+
+
+def _overridden(mission: Mission, args: argparse.Namespace) -> Mission:
+    """``mission`` with ``--duration`` and ``--seed`` applied and validated again (MissionError)."""
+    changes = {k: v for k, v in (("duration", args.duration), ("seed", args.seed)) if v is not None}
+    return with_overrides(mission, changes) if changes else mission
+
+
+def _output_problems(args: argparse.Namespace, out: Path) -> list[str]:
+    """Why the outputs of a run cannot be written (empty: they can); creates nothing."""
+    checks = [unwritable(out, files=("events.jsonl", "metrics.json", "report.png"))]
+    if args.json:
+        checks.append(unwritable(args.json, kind="file"))
+    return [c for c in checks if c is not None]
 
 
 def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: ignore[type-arg]

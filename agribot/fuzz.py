@@ -165,7 +165,7 @@ def run_one(seed: int, gesture: str = "neural") -> dict[str, Any]:
     return {"seed": seed, "violations": dict(runner.monitor.counts), "crash": crashed,
             "sim_s": runner.sim.t, "commands_accepted": accepted,
             "locked_switches": rec.locked_switches, "obeyed_from_others": rec.accepted_from_others,
-            "identity_releases": sum(e["type"] == "mode_change" and "identity doubt" in e["why"] for e in rec.events),
+            "identity_releases": sum(e["type"] == "lock_released" and "identity doubt" in e["why"] for e in rec.events),
             "estops_from_unlocked": sum(e["worker"] != _locked_at(rec, e["t"]) for e in stops),
             "estop_latency_s": rec.latency_by_command.get("emergency_stop", [])}  # fmt: skip
 

@@ -32,7 +32,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from agribot.report.output import write_atomic, write_json
+from agribot.report.output import write_atomic, write_figure, write_json
 
 MISSIONS_DIR = Path(__file__).resolve().parents[1] / "missions"
 FIGURES = (
@@ -191,10 +191,7 @@ def _plot(rows: list[dict[str, Any]], path: Path) -> None:
         ax.bar(range(len(rows)), means, yerr=np.nan_to_num(cis), capsize=3, color="#6a9f58")
         ax.set_xticks(range(len(rows)), labels, rotation=60, fontsize=7, ha="right")
         ax.set_title(title + " (95 % CI)")
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
+    write_figure(fig, path)
 
 
 def main(argv: list[str]) -> int:

@@ -13,7 +13,10 @@ from behaviours.types import Mode
 
 _ACTIVE = (Mode.LOCKED, Mode.FOLLOW, Mode.PAUSE, Mode.NAVIGATE, Mode.RETURN)
 
-TRANSITIONS: dict[tuple[Mode, str], Mode] = {(Mode.IDLE, "lock"): Mode.LOCKED, (Mode.IDLE, "emergency_stop"): Mode.ESTOP}
+TRANSITIONS: dict[tuple[Mode, str], Mode] = {
+    (Mode.IDLE, "lock"): Mode.LOCKED,
+    (Mode.IDLE, "emergency_stop"): Mode.ESTOP,
+}
 for _m in _ACTIVE:
     TRANSITIONS[(_m, "unlock")] = Mode.IDLE
     TRANSITIONS[(_m, "emergency_stop")] = Mode.ESTOP

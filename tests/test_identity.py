@@ -88,3 +88,64 @@ def test_crop_appearance_reads_the_torso_and_thigh_colours() -> None:
     assert desc[3:] == pytest.approx(chromaticity(np.array([60, 60, 180])), abs=0.08)
     kp[13, 2] = 0.1  # a knee not seen: no leg colour
     assert np.isnan(crop_appearance(img, kp)[3:]).all()
+
+
+def _swap_run(swap_at: float | None) -> list:  # type: ignore[type-arg]
+    """Ana (track 1) locks and has the robot follow; bob walks beside her. At ``swap_at`` [s] the
+    two step past each other in one tick, so the tracker hands ana's track to bob; at 6.5 s a
+    "pause" comes from track 1. Returns the tree's decisions after ana's lock and follow."""
+    from agribot.navigation.localisation import PoseEstimate
+    from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
+    from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
+    from behaviours.keys import tree_namespace
+    from behaviours.modes import TreeConfig
+    from behaviours.tree import create_tree, snapshot_writer, tree_reader
+    from behaviours.types import CommandEvent, Snapshot
+
+    rng = np.random.default_rng(2)
+    pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
+    tracker, guard = PersonTracker(TrackerConfig(), 0.1), IdentityGuard()
+    ns = tree_namespace()
+    tree, writer, reader = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)
+    skel = np.zeros((17, 4))
+    out = []
+    for k in range(80):
+        t = round(k * 0.1, 6)
+        swapped = swap_at is not None and t >= swap_at
+        ya, yb = (0.4, -0.4) if not swapped else (-0.4, 0.4)  # ana's and bob's lateral positions [m]
+        obs = [Observation(skel, np.array([4.0, y, 0.0]), np.array([4.0, y]), p, d + rng.normal(0, APPEARANCE_SIGMA, 6))
+               for y, p, d in ((ya, 0, ANA), (yb, 1, BOB))]  # fmt: skip
+        tracker.update(t, obs, lambda xy: True, pose)
+        locked = reader.locked_id if reader.exists("locked_id") else None
+        doubt, owners = identity_evidence(guard, tracker, t, locked)
+        track_of_ana = next(tr.id for tr in tracker.tracks.values() if tr.last_person == 0)
+        cmds = []
+        if k == 30:
+            cmds = [CommandEvent(track_of_ana, "left_hand_wave", "lock", t, 0.95)]
+        elif k == 31:
+            cmds = [CommandEvent(track_of_ana, "left_hand_come", "follow", t, 0.95)]
+        elif k == 65:  # 1.5 s after the swap
+            cmds = [CommandEvent(1, "left_fist", "pause", t, 0.95)]
+        writer.snapshot = Snapshot(t=t, pose=(0.0, 0.0, 0.0), commands=tuple(cmds),
+                                   people=tuple(people_in_view(tracker, pose, t)),
+                                   known_tracks=frozenset(tracker.tracks), identity_doubt=doubt,
+                                   owner_tracks=owners)  # fmt: skip
+        tree.tick()
+        follow_lock_owner(guard, locked, reader.locked_id, reader.decisions, t)
+        if k > 31:
+            out += reader.decisions
+    return out
+
+
+def test_a_command_from_the_locked_track_after_a_swap_is_not_obeyed() -> None:
+    decisions = _swap_run(swap_at=5.0)
+    release = [d for d in decisions if d.command == "release"]
+    assert release and "identity doubt" in release[0].reason and release[0].t < 6.5
+    pause = next(d for d in decisions if d.command == "pause")
+    assert not pause.accepted
+
+
+def test_without_a_swap_the_locked_worker_is_obeyed() -> None:
+    decisions = _swap_run(swap_at=None)
+    assert not [d for d in decisions if d.command == "release"]
+    assert next(d for d in decisions if d.command == "pause").accepted

@@ -2,7 +2,7 @@
 
 :func:`draw` paints one processed frame; :class:`FrameWriter` keeps every ``every``-th
 one as a PNG (written atomically) and/or all of them as an mp4 (``cv2.VideoWriter``,
-written under a temporary name and renamed when complete).
+written under a unique temporary name and renamed when complete).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from agribot.replay.runner import TickResult
-from agribot.report.output import write_atomic
+from agribot.report.output import reserve_temp, write_atomic
 from agribot.skeleton import EDGES
 
 MIN_CONFIDENCE = 0.3  # joints drawn
@@ -100,18 +100,25 @@ class FrameWriter:
             self.pngs.append(path)
         if self.video is not None:
             if self._writer is None:
-                self.video.parent.mkdir(parents=True, exist_ok=True)
-                self._tmp = self.video.with_name(f".{self.video.stem}.tmp{self.video.suffix}")
-                h, w = img.shape[:2]
-                self._writer = cv2.VideoWriter(str(self._tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
-                if not self._writer.isOpened():
-                    raise RuntimeError(f"{self.video}: OpenCV cannot write an mp4 here")
-            self._writer.write(img)
+                self._open_video(img.shape[1], img.shape[0])
+            self._writer.write(img)  # type: ignore[union-attr]
         self._n += 1
+
+    def _open_video(self, w: int, h: int) -> None:
+        """Start the mp4 under a new, uniquely named file beside ``video`` (never a fixed name:
+        two runs into one folder cannot splice, a planted symlink is not followed)."""
+        assert self.video is not None
+        fd, self._tmp = reserve_temp(self.video)  # OpenCV reopens (truncates) this very file
+        os.close(fd)
+        self._writer = cv2.VideoWriter(str(self._tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
+        if not self._writer.isOpened():
+            self._tmp.unlink(missing_ok=True)
+            self._writer, self._tmp = None, None
+            raise RuntimeError(f"{self.video}: OpenCV cannot write an mp4 here")
 
     def close(self) -> None:
         """Finish the video (renamed into place only now, so it is never half-written)."""
         if self._writer is not None and self._tmp is not None and self.video is not None:
             self._writer.release()
             os.replace(self._tmp, self.video)
-            self._writer = None
+            self._writer, self._tmp = None, None

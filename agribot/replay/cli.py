@@ -3,12 +3,14 @@
 Prints each mode change and recognised command as it happens, then a summary table; writes
 ``events.jsonl``, ``metrics.json``, ``report.png``, ``annotated.mp4`` and every N-th
 annotated frame as a PNG. Exit codes as ``agribot run``: 0 ok, 1 a mode expectation
-failed, 2 unusable source/backend/mission (nothing run), 3 a stage raised (log kept).
+failed, 2 unusable source/backend/mission/override/output path (checked first: nothing run,
+nothing written), 3 a stage raised (log kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import pickle
 import re
 from pathlib import Path
 
@@ -16,25 +18,36 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from agribot.mission import Mission, Recognisers, Source
-from agribot.report.output import write_json, write_jsonl
+from agribot.mission import MAX_DURATION, NAME_PATTERN, Mission, MissionError, Recognisers, Source, with_overrides
+from agribot.report.output import unwritable, write_json, write_jsonl
+from agribot.sources.base import FrameSource, Intrinsics, SourceError, check_intrinsics
 
 console = Console()
 errors = Console(stderr=True, soft_wrap=True, highlight=False)
 _DEVICE = re.compile(r"^(camera:|realsense$|realsense:/|rosbag:/)")  # specs that are not relative paths
 
 
+def recording_name(source: str) -> str:
+    """A safe mission (and output folder) name from a source spec: its file stem with every
+    character outside ``[A-Za-z0-9_.-]`` replaced, no leading dot or dash, at most 64
+    characters; ``recording`` where nothing is left (``...mp4``, ``/``)."""
+    stem = Path(source.rstrip("/")).stem
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", stem.replace(":", "_")).lstrip(".-")[:64]
+    return name if re.fullmatch(NAME_PATTERN, name) else "recording"
+
+
 def recording_mission(source: str) -> Mission:
     """The mission used without a mission file: default robot and camera geometry (1.7 m up,
-    pitched 20 deg down), neural recognisers, the whole recording."""
-    stem = Path(source.rstrip("/")).stem or "recording"
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", stem.replace(":", "_")) or "recording"
-    return Mission(name=name, duration=1e9, recognisers=Recognisers(gesture="neural", activity="neural"))
+    pitched 20 deg down), neural recognisers, the whole recording (up to the 24 h bound)."""
+    return Mission(name=recording_name(source), duration=MAX_DURATION,
+                   recognisers=Recognisers(gesture="neural", activity="neural"))  # fmt: skip
 
 
 def resolve_source(args: argparse.Namespace, mission: Mission | None,
                    mission_path: Path | None) -> tuple[Mission, Source]:  # fmt: skip
-    """The mission and source block of this run: ``--source`` and ``--pose`` override the mission's."""
+    """The mission and source block of this run: ``--source``, ``--pose``, ``--pose-model``,
+    ``--duration`` and ``--seed`` override the mission's, validated again through the schema
+    (:class:`~agribot.mission.MissionError` names the field)."""
     if mission is None:
         mission = recording_mission(args.source)
     src = mission.source or Source(path=args.source)
@@ -48,7 +61,42 @@ def resolve_source(args: argparse.Namespace, mission: Mission | None,
     if args.pose_model:
         update["pose_model"] = args.pose_model
     src = src.model_copy(update=update)
-    return mission.model_copy(update={"source": src}), src
+    changes: dict[str, object] = {"source": src.model_dump(by_alias=True, exclude_unset=True)}
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    mission = with_overrides(mission, changes)
+    assert mission.source is not None
+    return mission, mission.source
+
+
+def output_problems(args: argparse.Namespace, out: Path, frames_dir: Path | None) -> list[str]:
+    """Why the outputs of a replay cannot be written (empty: they can); creates nothing."""
+    checks = [unwritable(out, files=("events.jsonl", "metrics.json", "report.png", "annotated.mp4"))]
+    if frames_dir is not None:
+        checks.append(unwritable(frames_dir))
+    if args.json:
+        checks.append(unwritable(args.json, kind="file"))
+    return [c for c in checks if c is not None]
+
+
+def intrinsics_problem(source: FrameSource, mission: Mission) -> str | None:
+    """Why the camera the replay would build for the source's first frame breaks the schema's
+    camera bounds (cf. :meth:`agribot.replay.runner.ReplayRunner.camera_for`), or None."""
+    from agribot.replay.runner import mission_intrinsics
+
+    size = getattr(source, "frame_size", None)
+    if size is None:
+        return None
+    intr = getattr(source, "first_intrinsics", None) or mission_intrinsics(mission) or Intrinsics.from_fov(*size)
+    if (intr.width, intr.height) != size:
+        intr = intr.scaled_to(*size)
+    try:
+        check_intrinsics(source.name, intr)
+    except SourceError as exc:
+        return str(exc)
+    return None
 
 
 def run_source(args: argparse.Namespace, mission: Mission | None, mission_path: Path | None) -> int:
@@ -63,20 +111,33 @@ def run_source(args: argparse.Namespace, mission: Mission | None, mission_path: 
         mission_intrinsics,
         uncheckable_expectations,
     )
-    from agribot.sources import SourceError, open_source
+    from agribot.sources import open_source
 
     if (args.every is not None and args.every < 1) or (args.max_frames is not None and args.max_frames < 1):
         errors.print("[bold red]error:[/] --every and --max-frames must be at least 1")
         return 2
-    mission, src = resolve_source(args, mission, mission_path)
-    if args.duration is not None:
-        mission = mission.model_copy(update={"duration": args.duration})
+    try:
+        mission, src = resolve_source(args, mission, mission_path)
+    except MissionError as exc:
+        errors.print(f"[bold red]error:[/] {escape(str(exc))}")
+        return 2
     out = Path(args.out) if args.out else Path("runs") / mission.name
+    frames_dir = Path(args.frames) if args.frames else out / "frames"
+    problems = output_problems(args, out, frames_dir)
+    if problems:
+        for p in problems:
+            errors.print(f"[bold red]error:[/] cannot write outputs: {escape(p)}")
+        return 2
     try:
         source = open_source(src.path, intrinsics=mission_intrinsics(mission), color_topic=src.color_topic,
                              depth_topic=src.depth_topic, info_topic=src.camera_info_topic)  # fmt: skip
-    except (SourceError, ValueError) as exc:
+    except (SourceError, ValueError, OSError) as exc:
         errors.print(f"[bold red]error:[/] {escape(str(exc))}")
+        return 2
+    problem = intrinsics_problem(source, mission)
+    if problem is not None:
+        source.close()
+        errors.print(f"[bold red]error:[/] {escape(problem)}")
         return 2
     options = {"model": src.pose_model} if src.pose_model else {}
     try:
@@ -87,7 +148,7 @@ def run_source(args: argparse.Namespace, mission: Mission | None, mission_path: 
         return 2
     try:
         runner = ReplayRunner(mission, source, backend, body_height=src.body_height)
-    except (ReplayError, OSError, KeyError) as exc:
+    except (ReplayError, ValueError, OSError, KeyError, RuntimeError, EOFError, pickle.UnpicklingError) as exc:
         source.close()
         backend.close()
         errors.print(f"[bold red]error:[/] cannot set up {escape(src.path)}: {escape(str(exc))}")
@@ -96,7 +157,6 @@ def run_source(args: argparse.Namespace, mission: Mission | None, mission_path: 
     if skipped:
         console.print(f"[yellow]note:[/] not checked on a recording (they need ground truth): {', '.join(skipped)}")
     every = args.every if args.every is not None else 10
-    frames_dir = Path(args.frames) if args.frames else out / "frames"
     writer = FrameWriter(frames_dir, every=every, video=None if args.no_video else out / "annotated.mp4",
                          fps=1.0 / mission.tick)  # fmt: skip
     shown = 0

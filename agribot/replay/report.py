@@ -7,7 +7,6 @@ was had, and the mission's mode expectations checked on the recording.
 
 from __future__ import annotations
 
-import io
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -20,7 +19,7 @@ import numpy as np
 
 from agribot.mission import Mission
 from agribot.replay.runner import STAGES, ReplayLog
-from agribot.report.output import write_atomic, write_json, write_jsonl
+from agribot.report.output import write_figure, write_json, write_jsonl
 from behaviours.types import Mode
 
 MODES = [m.value for m in Mode]
@@ -116,10 +115,7 @@ def render(log: ReplayLog, path: Path, title: str) -> None:
     ax_v.legend(loc="upper right", fontsize=8)
     ax_v.grid(alpha=0.3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    write_atomic(Path(path), buf.getvalue())
+    write_figure(fig, Path(path), dpi=100)
 
 
 def write_outputs(out: Path, mission: Mission, log: ReplayLog, source: str, backend: str,

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
+from agribot.report.output import write_figure
 from agribot.report.recorder import Recorder
 from agribot.sim.activities import NEAR_ACTIVITIES
 
@@ -99,8 +100,4 @@ def render_report(rec: Recorder, path: Path) -> None:
     ax_v.set_ylabel("command")
     ax_v.legend(loc="upper right", fontsize=8)
     ax_v.grid(alpha=0.3)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
+    write_figure(fig, Path(path))  # a unique temporary name: concurrent runs never splice

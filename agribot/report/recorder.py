@@ -5,7 +5,8 @@ Events (``events.jsonl``, one JSON object per line, in time order):
 gesture, command, why), ``safety`` (the governor's interventions when they change),
 ``collision``, ``plan`` (mode, points, length_m: a new planned path),
 ``identity_switch`` (track, from, to, locked: a confirmed track's detections
-now come from a different real person than before). Ground truth (who a track really is,
+now come from a different real person than before), ``lock_released`` (track, worker, why:
+the locked worker was lost, or her track no longer looks like her). Ground truth (who a track really is,
 true distances) is used here only.
 """
 
@@ -18,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from agribot.control.safety import SafeCommand, outline_distance
-from agribot.mission import Mission
+from agribot.mission import COMMANDS, Mission
 from agribot.perception.tracking import PersonTracker
 from agribot.sim.simulator import Simulator
 from behaviours.types import Decision, Goal, Mode, Snapshot
@@ -87,7 +88,10 @@ class Recorder:
         self.obeyed_from_others_now = 0
         for d in decisions:
             who = self._worker_of(tracker, d.track_id) if d.track_id >= 0 else ""
-            if d.command in ("lock", "unlock", "follow", "pause", "navigate", "return", "emergency_stop"):
+            if d.command == "release":  # the lock ended without a command: lost, or identity doubt
+                self.events.append({"t": t, "type": "lock_released", "track": d.track_id, "worker": who,
+                                    "why": d.reason})  # fmt: skip
+            elif d.command in COMMANDS:
                 kind = "command_accepted" if d.accepted else "command_ignored"
                 self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
                                     "gesture": d.gesture, "command": d.command, "why": d.reason})  # fmt: skip

@@ -14,12 +14,17 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from pydantic import ValidationError
 
 from agribot.mission import Camera
 
 #: Horizontal field of view assumed for plain video without a camera block [deg]: a
 #: typical webcam or phone main camera (60-70 deg); the intrinsics follow from the width.
 DEFAULT_HFOV_DEG = 65.0
+
+#: Largest colour image side a source may deliver [px] (4K UHD is 3840 x 2160): larger
+#: frames are refused when the source is opened (pose backends and memory are sized for this).
+MAX_FRAME_SIDE = 4096
 
 
 class SourceError(RuntimeError):
@@ -54,6 +59,26 @@ class Intrinsics:
         return Intrinsics(self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, int(width), int(height))
 
 
+def check_frame_size(name: str, width: int, height: int) -> None:
+    """Raise :class:`SourceError` naming ``name`` unless a ``width`` x ``height`` [px] frame is supported."""
+    if not (0 < width <= MAX_FRAME_SIDE and 0 < height <= MAX_FRAME_SIDE):
+        raise SourceError(f"{name}: {width}x{height} frames are not supported (at most "
+                          f"{MAX_FRAME_SIDE}x{MAX_FRAME_SIDE}); scale the recording down")  # fmt: skip
+
+
+def check_intrinsics(name: str, intr: Intrinsics) -> None:
+    """Raise :class:`SourceError` naming ``name`` unless ``intr`` fits a mission ``Camera`` (the
+    replay builds one from a frame's intrinsics: focal lengths 50-5000 px, principal point
+    inside the image, sides up to :data:`MAX_FRAME_SIDE`)."""
+    check_frame_size(name, intr.width, intr.height)
+    try:
+        Camera(fx=intr.fx, fy=intr.fy, cx=intr.cx, cy=intr.cy, size=(int(intr.width), int(intr.height)))
+    except ValidationError as exc:
+        why = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'camera'}: {e['msg']}" for e in exc.errors())
+        raise SourceError(f"{name}: unusable camera intrinsics fx={intr.fx:g} fy={intr.fy:g} cx={intr.cx:g} "
+                          f"cy={intr.cy:g} at {intr.width}x{intr.height} ({why})") from None  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Frame:
     """One image of a recording or live stream.
@@ -77,6 +102,9 @@ class FrameSource(Protocol):
     name: str  # what was opened (a path, ``camera:0``, ``realsense``)
     fps: float | None  # nominal frame rate [1/s], None if unknown
     has_depth: bool
+    # Known once opened, so a run can be checked before it starts (None: unknown):
+    frame_size: tuple[int, int] | None  # (width, height) [px] of the first colour frame
+    first_intrinsics: Intrinsics | None  # what the first frame will carry (None: the source knows none)
 
     def __iter__(self) -> Iterator[Frame]: ...
 

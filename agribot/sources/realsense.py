@@ -17,7 +17,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from agribot.sources.base import Frame, Intrinsics, SourceError
+from agribot.sources.base import Frame, Intrinsics, SourceError, check_frame_size
 
 RECORDING_SUFFIXES = frozenset({".bag", ".db3"})
 WAIT_MS = 2000  # a recording that yields nothing this long has ended; a live camera has failed
@@ -66,6 +66,14 @@ class RealSenseSource:
             playback.resume()
         color = profile.get_stream(rs.stream.color).as_video_stream_profile()
         self.fps: float | None = float(color.fps()) or None
+        i = color.get_intrinsics()
+        self.first_intrinsics = Intrinsics(i.fx, i.fy, i.ppx, i.ppy, i.width, i.height)
+        self.frame_size: tuple[int, int] | None = (int(i.width), int(i.height))  # [px]
+        try:  # frames over MAX_FRAME_SIDE: refused at open
+            check_frame_size(self.name, i.width, i.height)
+        except SourceError:
+            self._pipe.stop()
+            raise
         self._align = rs.align(rs.stream.color)
         self._running = True
 

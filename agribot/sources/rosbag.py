@@ -22,7 +22,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from agribot.sources.base import Frame, Intrinsics, SourceError
+from agribot.sources.base import Frame, Intrinsics, SourceError, check_frame_size
 
 COLOR_TOPIC = "/camera/color/image_raw"
 DEPTH_TOPIC = "/camera/aligned_depth_to_color/image_raw"
@@ -126,7 +126,13 @@ class RosBagSource:
         n = self._color.msgcount
         dur = self._reader.duration * 1e-9
         self.fps: float | None = (n - 1) / dur if n > 1 and dur > 0 else None
-        self._intrinsics = self._first_intrinsics()
+        self.frame_size: tuple[int, int] | None = None  # (width, height) [px] of the first colour image
+        try:
+            self._intrinsics = self.first_intrinsics = self._first_intrinsics()
+            self._check_first_image()
+        except SourceError:
+            self._reader.close()
+            raise
 
     def _decode(self, conn: Any, raw: bytes) -> Any:
         return self._typestore.deserialize_cdr(raw, conn.msgtype)
@@ -137,6 +143,17 @@ class RosBagSource:
         for conn, _, raw in self._reader.messages(connections=[self._info]):
             return self._camera_info(self._decode(conn, raw))
         return None
+
+    def _check_first_image(self) -> None:
+        """Refuse a bag whose first colour image cannot be decoded or is over
+        :data:`~agribot.sources.base.MAX_FRAME_SIDE`; sets ``frame_size``."""
+        for conn, _, raw in self._reader.messages(connections=[self._color]):
+            img = decode_image(self._decode(conn, raw), conn.msgtype, conn.topic)
+            h, w = img.shape[:2]
+            check_frame_size(self.name, w, h)
+            self.frame_size = (w, h)
+            return
+        raise SourceError(f"{self.name}: no message on the colour topic {self._color.topic!r}")
 
     @staticmethod
     def _camera_info(msg: Any) -> Intrinsics | None:

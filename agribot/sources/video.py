@@ -1,5 +1,9 @@
 """Video files and cameras through OpenCV's ``cv2.VideoCapture`` (colour only, no depth).
 
+The first frame is decoded when the source is opened: a file that decodes no frame or has
+frames over :data:`~agribot.sources.base.MAX_FRAME_SIDE` is refused there
+(:class:`~agribot.sources.base.SourceError`), before a run.
+
 Timestamps: a file's frames are timed by index / the container's frame rate (decoders'
 ``CAP_PROP_POS_MSEC`` is unreliable for some codecs); a live camera's by the wall clock
 since its first frame.
@@ -14,7 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from agribot.sources.base import Frame, Intrinsics, SourceError
+from agribot.sources.base import Frame, Intrinsics, SourceError, check_frame_size
 
 VIDEO_SUFFIXES = frozenset({".mp4", ".avi", ".mov", ".mkv", ".m4v", ".webm", ".mpg", ".mpeg", ".wmv", ".flv"})
 
@@ -50,22 +54,49 @@ class OpenCVSource:
         self.fps: float | None = fps if 0.5 < fps < 1000.0 else None
         self.frame_count = int(self._cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0) if not self._live else 0
         self._intrinsics = intrinsics
+        self.frame_size: tuple[int, int] | None = None  # (width, height) [px], set by _check_first
+        self.first_intrinsics: Intrinsics | None = None
+        try:
+            self._first: tuple[np.ndarray, float] | None = self._check_first()
+        except SourceError:
+            self._cap.release()
+            raise
+
+    def _read(self) -> np.ndarray | None:
+        """The next decoded image as BGR uint8 (H, W, 3), or None at the end."""
+        ok, image = self._cap.read()
+        if not ok or image is None:
+            return None
+        if image.ndim == 2:
+            image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+        return np.ascontiguousarray(image[:, :, :3], dtype=np.uint8)
+
+    def _check_first(self) -> tuple[np.ndarray, float]:
+        """Decode the first frame now, so a source that decodes nothing or has frames over
+        :data:`~agribot.sources.base.MAX_FRAME_SIDE` is refused at open; sets ``frame_size``
+        and ``first_intrinsics``; returns the image with the monotonic time it was read."""
+        image = self._read()
+        if image is None:
+            raise SourceError(f"{self.name}: no frame could be decoded")
+        h, w = image.shape[:2]
+        check_frame_size(self.name, w, h)
+        self.frame_size = (w, h)
+        self.first_intrinsics = self._intrinsics.scaled_to(w, h) if self._intrinsics is not None else None
+        return image, time.monotonic()
 
     def __iter__(self) -> Iterator[Frame]:
         period = 1.0 / self.fps if self.fps else 1.0 / 30.0
         t0: float | None = None
         index = 0
         while True:
-            ok, image = self._cap.read()
-            if not ok or image is None:
-                if index == 0:
-                    raise SourceError(f"{self.name}: no frame could be decoded")
-                return
-            if image.ndim == 2:
-                image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-            image = np.ascontiguousarray(image[:, :, :3], dtype=np.uint8)
+            if self._first is not None:
+                (image, now), self._first = self._first, None
+            else:
+                read = self._read()
+                if read is None:
+                    return
+                image, now = read, time.monotonic()
             if self._live:
-                now = time.monotonic()
                 t0 = now if t0 is None else t0
                 t = now - t0
             else:
