@@ -13,6 +13,7 @@ import multiprocessing as mp
 import signal
 import sys
 import threading
+import weakref
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -52,7 +53,7 @@ from agribot.wiring import (
 from behaviours.facing import Facing
 from behaviours.keys import tree_namespace
 from behaviours.modes import TreeConfig
-from behaviours.tree import create_tree, snapshot_writer, tree_reader
+from behaviours.tree import create_tree, release_namespace, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Snapshot
 
 ACTIVITY_HOLD = 1.0  # [s] keep the locked worker's last activity while they are unseen
@@ -119,7 +120,8 @@ class MissionRunner:
             # 2.9 ms per ST-GCN update on one thread, ~100 ms with two on a busy 2-core CPU).
             sys.modules["torch"].set_num_threads(1)
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
-        self.namespace = tree_namespace()  # tree state of this runner only
+        self.namespace = tree_namespace()  # tree state of this runner only, released with it
+        weakref.finalize(self, release_namespace, self.namespace)
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following,
                                            safety=m.safety, navigation=m.navigation, planner=self.planner,
                                            clearance=self.planner.clearance, robot_width=m.robot.width,

@@ -71,3 +71,14 @@ def tree_reader(namespace: str = keys.NAMESPACE) -> py_trees.blackboard.Client:
     for k in (keys.MODE, keys.GOAL, keys.DECISIONS, keys.LOCKED_ID, keys.NAV_START):
         bb.register_key(key=k, access=py_trees.common.Access.READ)
     return bb
+
+
+def release_namespace(namespace: str) -> None:
+    """Forget everything a tree kept under ``namespace`` (its runner is gone): a process that
+    runs thousands of missions (fuzz, sweep) does not accumulate their blackboards."""
+    bb = py_trees.blackboard.Blackboard
+    prefix = namespace.rstrip("/") + "/"
+    for key in [k for k in bb.storage if k.startswith(prefix)]:
+        bb.unset(key)
+    for key in [k for k in bb.metadata if k.startswith(prefix)]:
+        del bb.metadata[key]

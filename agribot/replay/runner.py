@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import weakref
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -53,7 +54,7 @@ from agribot.wiring import (
 from behaviours.facing import Facing
 from behaviours.keys import tree_namespace
 from behaviours.modes import TreeConfig
-from behaviours.tree import create_tree, snapshot_writer, tree_reader
+from behaviours.tree import create_tree, release_namespace, snapshot_writer, tree_reader
 from behaviours.types import CommandEvent, Goal, Mode, Snapshot
 
 STAGES = ("source", "pose", "perception", "recognisers", "tree", "control")
@@ -166,7 +167,8 @@ class ReplayRunner:
             sys.modules["torch"].set_num_threads(1)  # as in the runtime: batches of one person
         self.gate = CommandGateFilter(m.command_gate, m.command_map())
         planner = GridPlanner.from_mission(m)
-        self.namespace = tree_namespace()  # tree state of this runner only
+        self.namespace = tree_namespace()  # tree state of this runner only, released with it
+        weakref.finalize(self, release_namespace, self.namespace)
         self.tree = create_tree(TreeConfig(robot_length=m.robot.length, following=m.following, safety=m.safety,
                                            navigation=m.navigation, planner=planner,
                                            clearance=planner.clearance, robot_width=m.robot.width,
