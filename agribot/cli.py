@@ -37,6 +37,7 @@ EVALUATORS = {
     "activity": "models.activity.evaluate",
     "tracking": "models.tracking.evaluate",
     "following": "agribot.report.following",
+    "behaviour": "agribot.behaviour_bench",
 }
 
 
@@ -163,6 +164,27 @@ def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: igno
     ]
     for act, e in f["follow_distance_error"].items():
         rows.append((f"follow RMS error: {act}", f"{e['rms']:.3f} m (n={e['n']})"))
+    it = f["intent"]
+    g, ride, ges = it["goal"], it["ride"], it["gestures"]
+
+    def share(x: dict) -> str:  # type: ignore[type-arg]
+        return f"{x['share']:.3f} (n={x['n']})" if x["share"] is not None else "-"
+
+    rows += [
+        ("near goal while loading", share(g["near_goal_loading"])),
+        ("far goal while harvesting", share(g["far_goal_harvest"])),
+        ("wrong near goal (standing/walking)", share(g["wrong_near"])),
+        ("reversing from a still, working worker", f"{g['away_from_still']['ticks']} ticks"),
+    ]
+    for act, q in g["standoff_error_m"].items():
+        if q["median"] is not None:
+            rows.append((f"stand-off error: {act}", f"median {q['median']:.3f} m, p95 {q['p95']:.3f} m"))
+    if ride["accel_reversals_per_s"] is not None:
+        rows.append(("ride: accel reversals / jerk / |dv|",
+                     f"{ride['accel_reversals_per_s']:.2f}/s, {ride['rms_jerk']:.2f} m/s³, {ride['mean_dv']:.3f} m/s"))
+    if ges["attempts"]:
+        rows.append(("gestures obeyed within 3 s", f"{ges['obeyed_3s']:.2f} of {ges['attempts']}"))
+    rows.append(("lock drops in range / track splits", f"{it['lock']['lock_drops']} / {it['lock']['locked_splits']}"))
     for site, when in f["site_reached_s"].items():
         rows.append((f"reached {site}", f"{when:.1f} s" if when is not None else "no"))
     for leg in f.get("navigation", {}).get("legs", []):  # agribot/report/navigation.py

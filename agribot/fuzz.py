@@ -166,7 +166,7 @@ def run_one(seed: int, gesture: str = "neural") -> dict[str, Any]:
             "sim_s": runner.sim.t, "commands_accepted": accepted,
             "locked_switches": rec.locked_switches, "obeyed_from_others": rec.accepted_from_others,
             "identity_releases": sum(e["type"] == "lock_released" and "identity doubt" in e["why"] for e in rec.events),
-            "estops_from_unlocked": sum(e["worker"] != _locked_at(rec, e["t"]) for e in stops),
+            "estops": len(stops), "estops_from_unlocked": sum(e["worker"] != _locked_at(rec, e["t"]) for e in stops),
             "estop_latency_s": rec.latency_by_command.get("emergency_stop", [])}  # fmt: skip
 
 
@@ -205,7 +205,9 @@ def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = 
             "missions_with_locked_switch": sum(r["locked_switches"] > 0 for r in results),
             "obeyed_from_others": sum(r["obeyed_from_others"] for r in results),
             "identity_releases": sum(r["identity_releases"] for r in results),
-            "estops_obeyed": len(lat), "estops_from_unlocked": sum(r["estops_from_unlocked"] for r in results),
+            "estops_obeyed": sum(r["estops"] for r in results),
+            "estops_from_unlocked": sum(r["estops_from_unlocked"] for r in results),
+            "estop_latency_n": len(lat),
             "estop_latency_s": {"mean": float(np.mean(lat)) if lat else None,
                                 "p95": float(np.percentile(lat, 95)) if lat else None,
                                 "max": float(np.max(lat)) if lat else None},

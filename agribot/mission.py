@@ -435,6 +435,25 @@ class Following(Strict):
     kd: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.1  # [-]
     lost_after: Annotated[Finite, Field(gt=0.0, le=5.0)] = 1.0  # coast the Kalman target at most this long [s]
     feedforward: Bool = True  # add the target's Kalman radial speed to Eq 16's output
+    # Closed-loop rules (README "Following in the loop"):
+    reverse_margin: Annotated[Finite, Field(ge=0.0, le=1.0)] = 0.1  # reverse only when she is this much inside the
+    #   near stand-off (she stepped towards the robot); never back away from a worker loading or harvesting
+    near_hold_radius: Annotated[Finite, Field(ge=0.0, le=3.0)] = 0.8  # [m] the near goal is held while she stays
+    #   within this of the near stand-off ...
+    near_release_after: Annotated[Finite, Field(ge=0.0, le=10.0)] = 1.0  # [s] ... until a harvest/walking label
+    #   holds this long (she turned back) or she walks away
+
+
+class Smoothing(Strict):
+    """Velocity smoother between the controllers and the safety governor (as Nav2's
+    velocity_smoother): acceleration, deceleration and jerk limits and a deadband. The
+    governor after it keeps the last word; its state follows the governed command."""
+
+    enabled: Bool = True
+    max_decel: Annotated[Finite, Field(gt=0.0, le=10.0)] | None = None  # [m/s²]; default: robot.max_accel
+    max_jerk: Annotated[Finite, Field(gt=0.0, le=100.0)] = 4.0  # [m/s³]
+    max_yaw_jerk: Annotated[Finite, Field(gt=0.0, le=200.0)] = 20.0  # [rad/s³]
+    deadband: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.02  # [m/s] smaller speed commands are zero
 
 
 class Navigation(Strict):
@@ -514,8 +533,21 @@ class ExpectFollowedOnly(Strict):
     followed_only: str  # worker id: while following, the locked track only ever saw this worker
 
 
+class ExpectNearGoalLoading(Strict):
+    near_goal_loading: Fraction  # at least this share of true-loading ticks with the near goal
+
+
+class ExpectNoAwayFromStill(Strict):
+    no_reversing_from_still: Bool  # never reverses from a still, loading or harvesting worker
+
+
+class ExpectLockKept(Strict):
+    lock_kept: Bool  # the lock is never lost while the worker is within the camera's range
+
+
 EXPECT_KEYS = ("mode", "locked", "reached", "min_gap", "ignored_commands_from_others",
-               "follow_distance_rms", "no_collision", "identity_switches", "followed_only")  # fmt: skip
+               "follow_distance_rms", "no_collision", "identity_switches", "followed_only",
+               "near_goal_loading", "no_reversing_from_still", "lock_kept")  # fmt: skip
 
 
 def _expect_kind(value: Any) -> str | None:
@@ -534,7 +566,10 @@ Expectation = Annotated[
     | Annotated[ExpectFollowError, Tag("follow_distance_rms")]
     | Annotated[ExpectNoCollision, Tag("no_collision")]
     | Annotated[ExpectIdentitySwitches, Tag("identity_switches")]
-    | Annotated[ExpectFollowedOnly, Tag("followed_only")],
+    | Annotated[ExpectFollowedOnly, Tag("followed_only")]
+    | Annotated[ExpectNearGoalLoading, Tag("near_goal_loading")]
+    | Annotated[ExpectNoAwayFromStill, Tag("no_reversing_from_still")]
+    | Annotated[ExpectLockKept, Tag("lock_kept")],
     Discriminator(
         _expect_kind,
         custom_error_type="expectation",
@@ -563,6 +598,7 @@ class Mission(Strict):
     safety: Safety = Safety()
     authority: Authority = Authority()
     following: Following = Following()
+    smoothing: Smoothing = Smoothing()
     navigation: Navigation = Navigation()
     source: Source | None = None  # run on a recording instead of the simulator
     expect: list[Expectation] = []

@@ -24,6 +24,7 @@ from agribot.control.follow import FollowController
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.path import PathTracker
 from agribot.control.safety import SafeCommand, SafetyGovernor
+from agribot.control.smoother import VelocitySmoother
 from agribot.mission import Mission
 from agribot.navigation.gnss import gnss_model
 from agribot.navigation.localisation import Localiser, PoseEstimate
@@ -131,9 +132,10 @@ class MissionRunner:
         self.writer = snapshot_writer(self.namespace)
         self.reader = tree_reader(self.namespace)
         self.identity = IdentityGuard(tolerance=m.authority.identity_tolerance)
-        self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
+        self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse, m.robot.length)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
                                 self.planner.clearance)  # fmt: skip
+        self.smoother = VelocitySmoother(m.smoothing, m.robot)
         self.governor = SafetyGovernor(m.safety, m.robot, self.sim.solid, m.tick)
         self.recorder = Recorder(mission, self.sim)
         self.monitor = InvariantMonitor(m.safety, m.robot)
@@ -244,6 +246,7 @@ class MissionRunner:
         clock.lap("tree")
 
         v, w = drive(goal, self.follow, self.path, pose, self.dt, [(p.x, p.y) for p in people])
+        v, w = self.smoother.smooth(v, w, self.dt)
         locked = self.reader.locked_id
         follow_lock_owner(self.identity, locked_before, locked, self.reader.decisions, t)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
@@ -252,6 +255,7 @@ class MissionRunner:
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP, follow_target_lost=lost,
         )  # fmt: skip
+        self.smoother.sent(safe.v, safe.w, self.dt)
         clock.lap("control")
         self.recorder.tick(snap, mode, goal, self.reader.decisions, locked, safe, self.tracker)
         self.recorder.nav_start = self.reader.nav_start

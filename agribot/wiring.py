@@ -113,7 +113,7 @@ def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEst
           people: list[tuple[float, float]]) -> tuple[float, float]:  # fmt: skip
     """The (v [m/s], ω [rad/s]) the tree's goal asks for: follow (Eq 15-17), a path, a velocity, or stop."""
     if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
-        v, w, _ = follow.command(goal.target[0], goal.target[1], goal.d_goal, dt, goal.radial_speed)
+        v, w, _ = follow.command(goal.target[0], goal.target[1], goal.d_goal, dt, goal.radial_speed, goal.may_reverse)
         return v, w
     follow.reset()
     if goal.kind == "navigate" and goal.path is not None:

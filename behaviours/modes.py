@@ -19,6 +19,7 @@ from py_trees.common import Access, Status
 from agribot.control.follow import follow_distance_goal
 from agribot.mission import Authority, Following, Navigation, Safety
 from agribot.navigation.route import RouteConfig, RouteKeeper
+from agribot.sim.activities import NEAR_ACTIVITIES
 from behaviours import keys
 from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
 from behaviours.transitions import next_mode
@@ -196,28 +197,66 @@ class Halt(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
+WALKING_AWAY = 0.3  # [m/s] radial speed (Kalman) at which she is leaving the robot, not shifting her feet
+
+
 class FollowTarget(py_trees.behaviour.Behaviour):
     """Action: follow the locked worker at the activity's distance (seed 000 Eq 15).
 
-    FAILURE when the target is lost (no fresh following point), so a sibling can halt.
+    The near goal is *held* once her transition or loading is recognised: at the stand-off the
+    camera sees only part of her (hands and legs leave the image), so the recogniser's word
+    there is weak evidence. It is released when a harvest or walking label holds for
+    ``following.near_release_after`` seconds (she turned back to the crop, or walks on), or when
+    she is more than ``following.near_hold_radius`` beyond the near stand-off or walks away faster
+    than ``WALKING_AWAY``;
+    "standing" or no label keeps it. RUNNING while following; FAILURE when the target is lost
+    (no fresh following point), so a sibling can halt.
     """
 
     def __init__(self, config: TreeConfig) -> None:
         super().__init__("FollowTarget")
         self.config = config
         self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
+        self.near_held = False
+        self._release_since: float | None = None
+
+    def initialise(self) -> None:
+        self.near_held, self._release_since = False, None
+
+    def _hold_near(self, snap: Snapshot, distance: float, radial_speed: float) -> bool:
+        """Whether the near goal stays (see the class docstring); updates the hold's state.
+        ``_release_since`` is when the current run of harvest/walking labels began."""
+        f, act = self.config.following, snap.locked_activity
+        back_to_work = act is not None and (act.startswith("harvest_") or act == "walking")
+        if not back_to_work:
+            self._release_since = None
+        elif self._release_since is None:
+            self._release_since = snap.t
+        if act in NEAR_ACTIVITIES:
+            self.near_held = True
+        elif self.near_held:
+            walked_away = (distance > f.near_offset + self.config.robot_length / 2.0 + f.near_hold_radius
+                           or radial_speed > WALKING_AWAY)
+            turned_back = self._release_since is not None and snap.t - self._release_since >= f.near_release_after
+            self.near_held = not (walked_away or turned_back)
+        return self.near_held
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
         person = snap.person(self.bb.locked_id)
         if person is None or not person.target_ok:
             return Status.FAILURE
-        d_goal = follow_distance_goal(snap.locked_activity, self.config.robot_length,
-                                      self.config.following)  # fmt: skip
-        self.bb.goal = Goal("follow", f"following at {d_goal:.1f} m ({snap.locked_activity})",
-                            target=(person.x, person.y), d_goal=d_goal,
-                            radial_speed=person.radial_speed)  # fmt: skip
-        return Status.SUCCESS
+        cfg = self.config
+        held = self._hold_near(snap, math.hypot(person.x, person.y), person.radial_speed)
+        activity = "loading" if held and snap.locked_activity not in NEAR_ACTIVITIES else snap.locked_activity
+        d_goal = follow_distance_goal(activity, cfg.robot_length, cfg.following)
+        held_note = ", near goal held" if activity != snap.locked_activity else ""
+        why = f"following at {d_goal:.1f} m ({snap.locked_activity}{held_note})"
+        # Backing off to the far goal only once she is surely picking again (the release held).
+        sure = self._release_since is not None and snap.t - self._release_since >= cfg.following.near_release_after
+        self.bb.goal = Goal("follow", why, target=(person.x, person.y), d_goal=d_goal,
+                            radial_speed=person.radial_speed, may_reverse=sure and not held)  # fmt: skip
+        return Status.RUNNING  # RUNNING keeps the hold's state from tick to tick (no initialise)
 
 
 class NavigateTo(py_trees.behaviour.Behaviour):

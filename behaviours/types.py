@@ -99,3 +99,4 @@ class Goal:
     path: np.ndarray | None = None
     v: float = 0.0
     w: float = 0.0
+    may_reverse: bool = False  # follow: she is surely back at work, the robot may back off to d_goal

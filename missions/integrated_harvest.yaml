@@ -42,8 +42,8 @@ workers:
       - {walk_to: [17, 3.5], speed: 0.6}
       - {turn: robot}
       - {gesture: right_hand_wave}             # the robot takes the crates to drop_off
-      - {stand: 8}
-      - {walk_to: [5.0, 3.5], speed: 0.8}
+      - {stand: 12}                            # (simulated workers walk blindly: she lets the robot
+      - {walk_to: [5.0, 3.5], speed: 0.8}      #  get ahead before walking the same way at 0.8 m/s)
       - {walk_to: [3.5, 7.0], speed: 0.8}
       - {turn: robot}
       - {gesture: right_fist}                  # back to where navigation began

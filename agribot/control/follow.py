@@ -65,6 +65,9 @@ def pure_pursuit_omega(v: float, eta: float, x: float, y: float, kp: float,
     return 2.0 * ratio * math.sin(theta)
 
 
+RETREAT_BAND = 0.3  # [m] inside a far goal before backing off to it: noise around the goal never reverses
+
+
 @dataclass
 class FollowController:
     """Drives towards a target at (X, Y) in the robot frame, holding ``d_goal``."""
@@ -72,26 +75,40 @@ class FollowController:
     cfg: Following
     max_speed: float
     max_reverse: float
+    robot_length: float = 1.2  # L [m], for the near stand-off of Eq 15
 
     def __post_init__(self) -> None:
         self.pid = PID(self.cfg.kp, self.cfg.ki, self.cfg.kd, -self.max_reverse, self.max_speed)
 
+    @property
+    def reverse_below(self) -> float:
+        """[m] the robot reverses only when its target is closer than this: the near stand-off
+        of Eq 15 less ``cfg.reverse_margin`` (she stepped towards the robot)."""
+        return self.cfg.near_offset + self.robot_length / 2.0 - self.cfg.reverse_margin
+
     def reset(self) -> None:
         self.pid.reset()
 
-    def command(self, x: float, y: float, d_goal: float, dt: float,
-                radial_speed: float = 0.0) -> tuple[float, float, float]:  # fmt: skip
+    def command(self, x: float, y: float, d_goal: float, dt: float, radial_speed: float = 0.0,
+                may_reverse: bool = False) -> tuple[float, float, float]:  # fmt: skip
         """(v [m/s], omega [rad/s], eta [m]) for a target at robot-frame (x, y) [m].
 
         ``radial_speed`` [m/s] is the target's own speed away from the robot (Kalman
         estimate); with ``cfg.feedforward`` it is added to Eq 16's output so a walking
-        worker is followed without the steady lag of a pure PID (eta = v / Kp).
+        worker is followed without the steady lag of a pure PID (eta = v / Kp). The robot
+        reverses only inside the near stand-off (:attr:`reverse_below`), or, with ``may_reverse``,
+        to back off to a far ``d_goal`` it is more than ``RETREAT_BAND`` inside of.
         """
         d = math.hypot(x, y)
         eta = d - d_goal
         v = self.pid.step(eta, dt)
         if self.cfg.feedforward and eta > 0.0:  # never feed forward when already too close
             v = min(max(v + max(radial_speed, 0.0), -self.max_reverse), self.max_speed)
+        if v < 0.0 and d > self.reverse_below and not (may_reverse and eta < -RETREAT_BAND):
+            # Too close for the far goal but not inside the near stand-off: wait for her to move
+            # on instead of backing away from a worker who loads or picks right there (unless the
+            # tree says she is surely picking again and the robot is well inside the far goal).
+            v = 0.0
         omega = pure_pursuit_omega(v, eta, x, y, self.cfg.kp)
         # Turn on the spot towards a target far off the heading rather than drive away.
         if abs(math.atan2(y, x)) > math.radians(60):

@@ -8,7 +8,9 @@ The envelope (``mission.Safety``, README "Safety envelope"):
   is ``follow_near_speed`` (0.5 m/s, seed 000 Fig. 8's approach before loading);
 - gaps, measured from the robot's outline to a person's following point: nothing may close
   a gap below ``min_gap`` (seed 002: 0.5 m) -- except the locked worker while near-following
-  for loading, who may be approached to ``loading_gap`` (seed 000: 0.4 m); below
+  for loading, who may be approached to ``loading_gap`` (seed 000: 0.4 m, Eq 15's stand-off
+  itself: the band down to ``hard_gap`` is that slow final approach's margin for tracking
+  error, where everyone else keeps ``perception_margin`` of braking room); below
   ``hard_gap`` only motion that opens the gap passes;
 - stale perception (older than ``stale_after``), a lost follow target, and the latched
   emergency stop (only the retreat, at ``retreat_speed``, away from people) -> stop;
@@ -172,7 +174,7 @@ class SafetyGovernor:
                 # Braking envelope: the speed from which the robot still stops (at
                 # max_accel, one tick of latency) before the gap shrinks below the limit.
                 a, dt = r.max_accel, self.tick
-                room = max(gap - limit - s.perception_margin, 0.0)
+                room = max(gap - limit - (0.0 if p.loading_approach else s.perception_margin), 0.0)
                 v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * room)
                 if abs(v) > v_ok:
                     why.append(f"gap {gap:.2f} m: approach limited to {limit:.2f} m")

@@ -29,6 +29,7 @@ from agribot.commands import CommandGateFilter
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
 from agribot.control.safety import SafetyGovernor
+from agribot.control.smoother import VelocitySmoother
 from agribot.mission import Camera, Mission
 from agribot.navigation.localisation import PoseEstimate
 from agribot.navigation.planner import GridPlanner
@@ -177,9 +178,10 @@ class ReplayRunner:
                                            authority=m.authority, namespace=self.namespace))  # fmt: skip
         self.writer, self.reader = snapshot_writer(self.namespace), tree_reader(self.namespace)
         self.identity = IdentityGuard(tolerance=m.authority.identity_tolerance)
-        self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse)
+        self.follow = FollowController(m.following, m.robot.max_speed, m.robot.max_reverse, m.robot.length)
         self.path = PathTracker(m.navigation, m.robot.max_yaw_rate, m.safety, m.robot.length, m.robot.width,
                                 planner.clearance)  # fmt: skip
+        self.smoother = VelocitySmoother(m.smoothing, m.robot)
         self.governor = SafetyGovernor(m.safety, m.robot, Occluders([]), m.tick)
         self.log = ReplayLog()
         self._camera: Camera | None = None
@@ -269,10 +271,12 @@ class ReplayRunner:
         locked = self.reader.locked_id
         follow_lock_owner(self.identity, locked_before, locked, self.reader.decisions, t)
         v, w = drive(goal, self.follow, self.path, STATIC_POSE, dt, [(p.x, p.y) for p in people])
+        v, w = self.smoother.smooth(v, w, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=0.0, estop=mode is Mode.ESTOP,
                                     follow_target_lost=lost)  # fmt: skip
+        self.smoother.sent(safe.v, safe.w, dt)
         lap("control")
 
         dist = None

@@ -10,6 +10,7 @@ import numpy as np
 
 from agribot import mission as ms
 from agribot.report.following import pool, table_iv_counts
+from agribot.report.intent import goal_figures, intent_metrics, lock_figures
 from agribot.report.navigation import navigation_metrics
 from agribot.report.recorder import Recorder
 
@@ -101,6 +102,7 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "follow_distance_error": follow_errors(rec, 3.0),
         "navigation": navigation_metrics(rec),
         "table_iv": pool([table_iv_counts(rec)]),
+        "intent": intent_metrics(rec),
         "wall_time_s": rec.wall_time,
         "real_time_factor": (m.duration / rec.wall_time) if rec.wall_time > 0 else None,
     }
@@ -166,6 +168,18 @@ def check(rec: Recorder, exp: Any) -> Check:
         who = sorted({w for w in s.followed if w})
         ok = who == [exp.followed_only]
         return Check(f"followed only {exp.followed_only}", ok, f"followed: {', '.join(who) or 'nobody'}")
+    if isinstance(exp, ms.ExpectNearGoalLoading):
+        g = goal_figures(rec)["near_goal_loading"]
+        ok = g["share"] is not None and g["share"] >= exp.near_goal_loading
+        got = f"{g['share']:.3f} of {g['n']} loading ticks" if g["share"] is not None else "no loading while following"
+        return Check(f"near goal while loading >= {exp.near_goal_loading:g}", ok, got)
+    if isinstance(exp, ms.ExpectNoAwayFromStill):
+        a = goal_figures(rec)["away_from_still"]
+        ok = (a["ticks"] == 0) == exp.no_reversing_from_still
+        return Check("no reversing from a still, working worker", ok, f"{a['ticks']} of {a['of']} ticks")
+    if isinstance(exp, ms.ExpectLockKept):
+        n = lock_figures(rec)["lock_drops"]
+        return Check("lock kept while she is in range", (n == 0) == exp.lock_kept, f"{n} drops")
     raise TypeError(f"unknown expectation {exp!r}")
 
 

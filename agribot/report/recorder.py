@@ -47,6 +47,9 @@ class Series:
     followed: list[str] = field(default_factory=list)  # who the locked track saw while following ("" else)
 
 
+SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
+
+
 class Recorder:
     """Collects one run's series and events."""
 
@@ -71,6 +74,10 @@ class Recorder:
         self.identity_switches = 0  # a confirmed track's detections changed real person
         self.locked_switches = 0  # ... of the locked track
         self._track_person: dict[int, int] = {}
+        #: (worker, gesture, onset [s], end [s]) of every true command-vocabulary gesture performed
+        self.gesture_episodes: list[tuple[str, str, float, float]] = []
+        self.locked_splits = 0  # the locked worker seen on a new track (count_locked_splits)
+        self._split_person, self._split_tracks, self._split_until = -1, set[int](), math.inf
 
     def _worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
         tr = tracker.tracks.get(track_id) if track_id is not None else None
@@ -125,6 +132,7 @@ class Recorder:
             self._safety = safe.interventions
 
         self.count_identity_switches(t, tracker, locked)
+        self.count_locked_splits(t, tracker, locked, decisions)
         followed = ""
         if mode is Mode.FOLLOW and locked is not None and locked in tracker.tracks:
             lp = tracker.tracks[locked].last_person
@@ -135,6 +143,9 @@ class Recorder:
         c, sn = math.cos(r.heading), math.sin(r.heading)
         for w in truth.workers:
             if self._gesture.get(w.worker, ("",))[0] != w.gesture:
+                prev = self._gesture.get(w.worker)
+                if prev is not None and prev[0] not in ("standing", "walking"):
+                    self.gesture_episodes.append((w.worker, prev[0], prev[1], t))
                 self._gesture[w.worker] = (w.gesture, t)
             hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
             s.workers[w.worker].append((float(hx), float(hy)))
@@ -190,6 +201,29 @@ class Recorder:
                                     "to": self.mission.workers[tr.last_person].id, "locked": is_locked})  # fmt: skip
             self._track_person[tr.id] = tr.last_person
 
+    def count_locked_splits(self, t: float, tracker: PersonTracker, locked: int | None,
+                            decisions: list[Decision]) -> None:  # fmt: skip
+        """Splits of the locked worker's track: while she is locked, or within ``SPLIT_WINDOW``
+        seconds after her lock was lost, she (truth) is detected on a confirmed track that is
+        not the locked one and that she had not been seen on before (she came back as a stranger)."""
+        if any(d.command == "lock" and d.accepted for d in decisions) and locked in tracker.tracks:
+            self._split_person = tracker.tracks[locked].last_person
+            self._split_tracks = {locked}
+            self._split_until = math.inf
+        elif any(d.command == "release" for d in decisions):
+            self._split_until = t + SPLIT_WINDOW
+        elif locked is None and math.isinf(self._split_until):
+            self._split_person = -1  # unlocked by her own command: nothing to split
+        if self._split_person < 0 or t > self._split_until:
+            return
+        for tr in tracker.confirmed():
+            seen_now = abs(tr.last_seen - t) < 1e-6
+            if seen_now and tr.last_person == self._split_person and tr.id not in self._split_tracks:
+                self._split_tracks.add(tr.id)
+                self.locked_splits += 1
+                self.events.append({"t": t, "type": "locked_split", "track": tr.id,
+                                    "worker": self.mission.workers[self._split_person].id})  # fmt: skip
+
     def violation(self, t: float, invariants: list[str]) -> None:
         """Log safety invariants broken at ``t`` (see :mod:`agribot.control.monitor`)."""
         self.events.append({"t": round(t, 6), "type": "violation", "invariants": invariants})
@@ -207,7 +241,12 @@ class Recorder:
         return self.mission.workers[tr.last_person].id
 
     def finish(self) -> None:
-        """Freeze the series into numpy arrays."""
+        """Freeze the series into numpy arrays (and close the gestures still being performed)."""
+        end = float(self.series.t[-1]) if len(self.series.t) else 0.0
+        for worker, (label, onset) in self._gesture.items():
+            if label not in ("standing", "walking"):
+                self.gesture_episodes.append((worker, label, onset, end))
+        self._gesture = {}
         s = self.series
         for name in ("t", "x", "y", "heading", "v", "w", "distance", "d_goal", "min_gap", "clearance"):
             setattr(s, name, np.asarray(getattr(s, name), dtype=float))

@@ -1,0 +1,127 @@
+"""Following in the loop: the velocity smoother, no backing away from a working worker, the held
+near goal, and the intent/ride figures that score them (hand-computed values)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from agribot.control.follow import FollowController
+from agribot.control.smoother import VelocitySmoother
+from agribot.mission import Following, Robot, Smoothing
+from behaviours.keys import tree_namespace
+from behaviours.modes import TreeConfig
+from behaviours.tree import create_tree, snapshot_writer, tree_reader
+from behaviours.types import CommandEvent, Person, Snapshot
+
+ROBOT = Robot()
+
+
+def test_smoother_respects_acceleration_and_jerk_and_lands_on_the_target() -> None:
+    sm = VelocitySmoother(Smoothing(max_jerk=4.0), ROBOT)
+    vs, accs = [], []
+    for _ in range(40):
+        v, _ = sm.smooth(1.0, 0.0, 0.1)
+        accs.append((v - sm.v) / 0.1)
+        sm.sent(v, 0.0, 0.1)
+        vs.append(v)
+    assert vs[-1] == pytest.approx(1.0)
+    assert max(accs) <= ROBOT.max_accel + 1e-9
+    assert max(abs(b - a) for a, b in itertools.pairwise(accs)) <= 4.0 * 0.1 + 1e-9  # jerk * dt
+    assert all(b >= a for a, b in itertools.pairwise(vs))  # no overshoot, no oscillation
+
+
+def test_smoother_deadband_and_governor_feedback() -> None:
+    sm = VelocitySmoother(Smoothing(deadband=0.02), ROBOT)
+    assert sm.smooth(0.015, 0.0, 0.1) == (0.0, 0.0)
+    sm.sent(0.5, 0.0, 0.1)
+    sm.sent(0.0, 0.0, 0.1)  # the governor stopped the robot: the smoother continues from 0
+    v, _ = sm.smooth(0.5, 0.0, 0.1)
+    assert 0.0 <= v <= ROBOT.max_accel * 0.1 + 1e-9
+
+
+def test_smoother_passes_what_it_cannot_smooth_to_the_governor() -> None:
+    v, w = VelocitySmoother(Smoothing(), ROBOT).smooth(math.nan, 0.0, 0.1)
+    assert math.isnan(v) and w == 0.0
+
+
+def test_follow_controller_never_backs_away_from_a_worker_outside_the_stand_off() -> None:
+    ctl = FollowController(Following(), 1.0, 0.3, 1.2)
+    v, _, eta = ctl.command(1.3, 0.0, 2.0, 0.1)  # far goal, she is at 1.3 m: too close, but outside 1.0 m
+    assert eta < 0 and v == 0.0
+    ctl.reset()
+    v, _, _ = ctl.command(0.8, 0.0, 1.0, 0.1)  # she stepped inside the near stand-off: give her room
+    assert v < 0.0
+    ctl.reset()
+    v, _, _ = ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)  # surely back at work: back off to far
+    assert v < 0.0
+    ctl.reset()
+    v, _, _ = ctl.command(1.9, 0.0, 2.0, 0.1, may_reverse=True)  # noise around the goal never reverses
+    assert v == 0.0
+
+
+class _Follow:
+    """A tree in follow mode; ``tick`` sets her distance and the recognised activity."""
+
+    def __init__(self) -> None:
+        ns = tree_namespace()
+        self.tree, self.w, self.r = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)
+        self.t = 0.0
+        for cmd in ("lock", "follow"):
+            self.tick(3.0, None, cmd)
+
+    def tick(self, d: float, activity: str | None, cmd: str | None = None, radial: float = 0.0) -> float:
+        cmds = (CommandEvent(1, "g", cmd, self.t, 0.95),) if cmd else ()
+        self.w.snapshot = Snapshot(t=self.t, pose=(0.0, 0.0, 0.0), commands=cmds, known_tracks=frozenset({1}),
+                                   people=(Person(1, d, 0.0, True, radial),), locked_activity=activity)  # fmt: skip
+        self.tree.tick()
+        self.t = round(self.t + 0.1, 6)
+        return self.r.goal.d_goal
+
+
+def test_near_goal_is_held_at_the_stand_off_until_she_turns_back_or_walks_away() -> None:
+    f = _Follow()
+    assert f.tick(2.0, "harvest_crouch") == pytest.approx(2.0)
+    assert f.tick(1.5, "loading") == pytest.approx(1.0)
+    for _ in range(30):  # at the stand-off the recogniser loses her hands: "standing", or nothing
+        assert f.tick(1.05, "standing") == pytest.approx(1.0)
+        assert f.tick(1.05, None) == pytest.approx(1.0)
+    for _ in range(9):  # a short harvest flicker does not release it
+        assert f.tick(1.05, "harvest_standing") == pytest.approx(1.0)
+    assert f.tick(1.05, "standing") == pytest.approx(1.0)
+    for _ in range(11):
+        d_goal = f.tick(1.05, "harvest_standing")
+    assert d_goal == pytest.approx(2.0)  # she turned back to the crop for 1 s
+    f.tick(1.5, "loading")
+    assert f.tick(1.2, "standing", radial=0.5) == pytest.approx(2.0)  # she walks away
+
+
+def test_intent_figures_by_hand() -> None:
+    from agribot.mission import parse_mission
+    from agribot.report.intent import goal_figures, ride_figures
+    from agribot.runtime import MissionRunner
+
+    text = ("name: x\nduration: 0.5\nrecognisers: {gesture: oracle, activity: oracle}\n"
+            "perception: {leg_prediction: false}\nworkers: [{id: ana, pose: [3, 0, 0]}]\n")
+    runner = MissionRunner(parse_mission(text))
+    rec = runner.run()
+    s = rec.series
+    n = 30
+    s.t = np.arange(n) * 0.1
+    s.mode = ["follow"] * n
+    s.locked_worker = ["ana"] * n
+    s.activity_true = ["harvest_crouch"] * 10 + ["loading"] * 20  # loading from 1.0 s: judged from 2.0 s
+    s.d_goal = np.r_[np.full(10, 2.0), np.full(15, 1.0), np.full(5, 2.0)]  # near lost for the last 5
+    s.distance = np.r_[np.full(10, 2.0), np.full(20, 1.1)]
+    s.v = np.r_[np.zeros(25), np.full(5, -0.3)]  # backing away for the last 5 ticks
+    s.workers = {"ana": [(3.0, 0.0)] * n}  # she stands still
+    g = goal_figures(rec)
+    assert g["near_goal_loading"] == {"share": 5 / 10, "n": 10}  # ticks 20..29: 20-24 near, 25-29 far
+    assert g["away_from_still"] == {"ticks": 5, "of": 30 - 0}
+    assert g["standoff_error_m"]["loading"]["median"] == pytest.approx(0.1)
+    ride = ride_figures(rec)
+    assert ride["accel_reversals_per_s"] == pytest.approx(0.0)  # one deceleration step only
+    assert ride["max_accel"] == pytest.approx(3.0)
