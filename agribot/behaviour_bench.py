@@ -61,7 +61,7 @@ TAG = 0xBE4A  # mixed into every family's generator
 TUNE_SEEDS = (0, 10_000)  # [first, end) of the tuning split
 EVAL_FIRST = 100_000  # first evaluation seed
 #: The seeds every choice in the families (timings, distances, the camera rule) was made on.
-TUNED_ON = "tune seeds 0-59 (families built and checked on these only; no evaluation seed was looked at before)"
+TUNED_ON = "tune seeds 0-11 (the families were built and checked on these; no evaluation seed was run before)"
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
@@ -318,8 +318,9 @@ NAV_SPEED = 0.5  # [m/s] the robot's average speed over a navigation leg, for ti
 
 def navigate_return(rng: np.random.Generator) -> dict[str, Any]:
     """Lock, right-hand wave: the robot drives by GNSS to a site 10-18 m away; she walks there ahead of it,
-    2.5 m beside its path, waits 3-4.5 m past the site facing it, and her right fist sends it back; she walks back behind it. RTK or standard GNSS,
-    with GNSS outages in half the seeds; a pallet stack on the way in 40 %."""
+    2.5 m beside its path, waits 3-4.5 m past the site facing it, and her right fist sends it back; she
+    walks back behind it. RTK or standard GNSS, with GNSS outages in half the seeds; a pallet stack on the
+    way in 40 %."""
     sc = _scene(rng, "navigate_return")
     sc.y0 = 10.0
     dist = float(rng.uniform(10.0, 18.0))
@@ -758,8 +759,10 @@ def _cell(row: dict[str, Any], cell: dict[str, float | None]) -> str:
     text = f"{v:.{d}f}"
     if cell["lo"] is not None:
         text += f"\n[{cell['lo']:.{d}f}, {cell['hi']:.{d}f}]"
-    if row["kind"] in ("share", "rate"):
+    if row["kind"] == "share":
         text += f" n={cell['n']}"
+    elif row["kind"] == "rate":
+        text += f" events={cell['n']}"
     return text
 
 
@@ -814,6 +817,8 @@ def main(argv: list[str]) -> int:
     wall = [t["wall_s"] for t in ok]
     seed_text = f"{seeds[0]}-{seeds[-1]}" if seeds else "none"
     console = Console()
+    if not console.is_terminal:  # a log or a pipe: wide enough for every column rather than 80 characters
+        console = Console(width=210)
     recog = "oracle" if args.oracle else "neural"
     render(rows, families, f"closed-loop behaviour: {len(ok)} missions, {args.split} seeds {seed_text}, "
                            f"{recog} recognisers (95 % intervals)", console)  # fmt: skip

@@ -394,6 +394,8 @@ class Authority(Strict):
     takeover_after: Annotated[Finite, Field(ge=0.0, le=3600.0)] = 0.0  # [s] after the worker was lost
     identity_check: Bool = True  # obey the locked track only while it still looks like who locked
     identity_tolerance: Annotated[Finite, Field(gt=0.0, le=1.0)] = 0.06  # clothing chromaticity distance
+    reacquire_within: Annotated[Finite, Field(ge=0.0, le=600.0)] = 10.0  # [s] a lost worker keeps her lock this
+    #   long while the robot holds and looks for her (re-identified on a new track: the lock follows her)
 
 
 class Safety(Strict):
@@ -442,6 +444,8 @@ class Following(Strict):
     #   within this of the near stand-off ...
     near_release_after: Annotated[Finite, Field(ge=0.0, le=10.0)] = 1.0  # [s] ... until a harvest/walking label
     #   holds this long (she turned back) or she walks away
+    near_after_harvest: Annotated[Finite, Field(ge=0.0, le=600.0)] = 15.0  # [s] a transition/loading label brings
+    #   the robot near only within this of a harvest label (seed 000: harvest -> transition -> load); 0: always
 
 
 class Smoothing(Strict):

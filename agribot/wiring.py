@@ -124,18 +124,34 @@ def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEst
     return 0.0, 0.0
 
 
+REID_SPEED = 1.5  # [m/s] a lost worker can have walked at most this fast ...
+REID_SLACK = 1.5  # [m] ... plus this, from where she was last tracked (motion gating of re-identification)
+
+
 def identity_evidence(guard: IdentityGuard, tracker: PersonTracker, t: float, locked: int | None,
                       check: bool = True) -> tuple[str | None, frozenset[int]]:  # fmt: skip
     """Feed this tick's appearance descriptors to ``guard``; return why the ``locked`` track may no
-    longer be the worker who locked (None: no doubt, or ``check`` off) and, while nobody is
-    locked, the tracks in view that look like the last lock owner (she may lock again)."""
+    longer be the worker who locked (None: no doubt, or ``check`` off) and the *other* tracks in
+    view that look like the lock owner and are where she could have walked since she was last
+    tracked (re-identification: the lock follows her to a new track; after a lost lock she may
+    lock again whatever the takeover rules)."""
     seen = [tr for tr in tracker.tracks.values() if tr.last_seen == t]
     for tr in seen:
         guard.observe(tr.id, t, tr.appearance)
+    owner = tracker.tracks.get(locked) if locked is not None else None
+    if owner is not None and owner.last_seen == t:
+        guard.owner_seen = (t, (float(owner.position[0]), float(owner.position[1])))
     doubt = guard.doubt(locked, t) if check and locked is not None else None
     owners: frozenset[int] = frozenset()
-    if locked is None and guard.reference is not None:
-        owners = frozenset(tr.id for tr in seen if guard.looks_like_owner(tr.id, t))
+    if guard.reference is not None and (owner is None or t - owner.last_seen > SEEN_RECENTLY):
+        def reachable(xy: np.ndarray) -> bool:
+            if guard.owner_seen is None:
+                return True
+            t0, (x0, y0) = guard.owner_seen
+            return math.hypot(xy[0] - x0, xy[1] - y0) <= REID_SPEED * (t - t0) + REID_SLACK
+
+        owners = frozenset(tr.id for tr in seen if tr.id != locked and tr.hits >= tracker.config.confirm_hits
+                           and reachable(tr.position) and guard.looks_like_owner(tr.id, t))  # fmt: skip
     return doubt, owners
 
 

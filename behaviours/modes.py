@@ -82,7 +82,12 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
       while it moves), and, after a worker was lost, only as ``authority`` allows (``takeover``,
       ``takeover_after``); the lost worker herself (``Snapshot.owner_tracks``) may always lock again;
     - a locked track whose identity evidence no longer matches the worker who locked
-      (``Snapshot.identity_doubt``) is released: the robot holds and waits for a new lock gesture.
+      (``Snapshot.identity_doubt``) is released: the robot holds and waits for a new lock gesture;
+    - when the locked worker is out of sight and exactly one other track in view looks like her
+      where she could have walked (``Snapshot.owner_tracks``), the lock moves to that track
+      (re-identification: a split track or her return keeps her lock and the mode); her lock is
+      kept ``authority.reacquire_within`` seconds after her track is gone (the robot holds:
+      there is no one to follow), and only then released as lost.
     Every command is recorded as a :class:`Decision`.
     """
 
@@ -97,6 +102,7 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
         self.bb.nav_start = None
         self.bb.decisions = []
         self.vacated_at: float | None = None  # [s] when the last worker was lost (not unlocked)
+        self.missing_since: float | None = None  # [s] since when the locked worker's track is gone
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
@@ -112,15 +118,23 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
             record(-1, "reset", "", True, "operator reset the emergency stop", Mode.IDLE)
             mode, locked, self.vacated_at = Mode.IDLE, None, None
         lost = None
-        if locked is not None and locked not in snap.known_tracks:
-            lost = "locked worker lost"
-        elif locked is not None and snap.identity_doubt is not None:
+        if locked is not None and snap.person(locked) is None and len(snap.owner_tracks) == 1:
+            new = next(iter(snap.owner_tracks))  # she is on another track now (re-identified)
+            record(new, "reacquire", "", True, f"locked worker re-identified on track {new} (was {locked})", mode)
+            locked, self.missing_since = new, None
+        if locked is not None and locked in snap.known_tracks:
+            self.missing_since = None
+        elif locked is not None:  # her track is gone: hold her lock a while, she may be re-identified
+            self.missing_since = snap.t if self.missing_since is None else self.missing_since
+            if snap.t - self.missing_since >= self.authority.reacquire_within - 1e-9:
+                lost = "locked worker lost"
+        if lost is None and locked is not None and snap.identity_doubt is not None:
             lost = f"identity doubt: {snap.identity_doubt}; waiting for a new lock gesture"
         if lost is not None:
             assert locked is not None
             after = mode if mode in (Mode.NAVIGATE, Mode.RETURN, Mode.ESTOP) else Mode.IDLE
             record(locked, "release", "", True, lost, after)
-            mode, locked, self.vacated_at = after, None, snap.t
+            mode, locked, self.vacated_at, self.missing_since = after, None, snap.t, None
         status = self.bb.get(keys.NAV_STATUS) if self.bb.exists(keys.NAV_STATUS) else ""
         if mode in (Mode.NAVIGATE, Mode.RETURN) and status in ("arrived", "unreachable"):
             after = Mode.LOCKED if locked is not None else Mode.IDLE
@@ -198,6 +212,7 @@ class Halt(py_trees.behaviour.Behaviour):
 
 
 WALKING_AWAY = 0.3  # [m/s] radial speed (Kalman) at which she is leaving the robot, not shifting her feet
+HARVEST_EVIDENCE = 1.0  # [s] a harvest label held this long shows she was harvesting
 
 
 class FollowTarget(py_trees.behaviour.Behaviour):
@@ -209,8 +224,10 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     ``following.near_release_after`` seconds (she turned back to the crop, or walks on), or when
     she is more than ``following.near_hold_radius`` beyond the near stand-off or walks away faster
     than ``WALKING_AWAY``;
-    "standing" or no label keeps it. RUNNING while following; FAILURE when the target is lost
-    (no fresh following point), so a sibling can halt.
+    "standing" or no label keeps it. A transition or loading label counts only within
+    ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE`` (seed
+    000's cycle is harvest -> transition -> load: a worker who walks up or stands is not loading). RUNNING while
+    following; FAILURE when the target is lost (no fresh following point), so a sibling can halt.
     """
 
     def __init__(self, config: TreeConfig) -> None:
@@ -219,9 +236,11 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
         self.near_held = False
         self._release_since: float | None = None
+        self._last_harvest = -math.inf  # [s] the last tick of a harvest label held HARVEST_EVIDENCE
+        self._harvest_since: float | None = None
 
     def initialise(self) -> None:
-        self.near_held, self._release_since = False, None
+        self.near_held, self._release_since, self._last_harvest, self._harvest_since = False, None, -math.inf, None
 
     def _hold_near(self, snap: Snapshot, distance: float, radial_speed: float) -> bool:
         """Whether the near goal stays (see the class docstring); updates the hold's state.
@@ -232,7 +251,14 @@ class FollowTarget(py_trees.behaviour.Behaviour):
             self._release_since = None
         elif self._release_since is None:
             self._release_since = snap.t
-        if act in NEAR_ACTIVITIES:
+        if act is not None and act.startswith("harvest_"):
+            self._harvest_since = snap.t if self._harvest_since is None else self._harvest_since
+            if snap.t - self._harvest_since >= HARVEST_EVIDENCE - 1e-9:  # a flicker is no evidence
+                self._last_harvest = snap.t
+        else:
+            self._harvest_since = None
+        plausible = f.near_after_harvest <= 0.0 or snap.t - self._last_harvest <= f.near_after_harvest
+        if act in NEAR_ACTIVITIES and plausible:
             self.near_held = True
         elif self.near_held:
             walked_away = (distance > f.near_offset + self.config.robot_length / 2.0 + f.near_hold_radius
@@ -248,9 +274,9 @@ class FollowTarget(py_trees.behaviour.Behaviour):
             return Status.FAILURE
         cfg = self.config
         held = self._hold_near(snap, math.hypot(person.x, person.y), person.radial_speed)
-        activity = "loading" if held and snap.locked_activity not in NEAR_ACTIVITIES else snap.locked_activity
+        activity = "loading" if held else (None if snap.locked_activity in NEAR_ACTIVITIES else snap.locked_activity)
         d_goal = follow_distance_goal(activity, cfg.robot_length, cfg.following)
-        held_note = ", near goal held" if activity != snap.locked_activity else ""
+        held_note = "" if activity == snap.locked_activity else (", near goal held" if held else ", not after harvest")
         why = f"following at {d_goal:.1f} m ({snap.locked_activity}{held_note})"
         # Backing off to the far goal only once she is surely picking again (the release held).
         sure = self._release_since is not None and snap.t - self._release_since >= cfg.following.near_release_after

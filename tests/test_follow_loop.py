@@ -84,7 +84,9 @@ class _Follow:
 
 def test_near_goal_is_held_at_the_stand_off_until_she_turns_back_or_walks_away() -> None:
     f = _Follow()
-    assert f.tick(2.0, "harvest_crouch") == pytest.approx(2.0)
+    assert f.tick(2.0, "loading") == pytest.approx(2.0)  # no harvest before it: not seed 000's cycle
+    for _ in range(11):
+        assert f.tick(2.0, "harvest_crouch") == pytest.approx(2.0)
     assert f.tick(1.5, "loading") == pytest.approx(1.0)
     for _ in range(30):  # at the stand-off the recogniser loses her hands: "standing", or nothing
         assert f.tick(1.05, "standing") == pytest.approx(1.0)

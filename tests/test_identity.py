@@ -149,3 +149,57 @@ def test_without_a_swap_the_locked_worker_is_obeyed() -> None:
     decisions = _swap_run(swap_at=None)
     assert not [d for d in decisions if d.command == "release"]
     assert next(d for d in decisions if d.command == "pause").accepted
+
+
+def _reid_run(gap_s: float, reappear: tuple[float, float], desc: np.ndarray) -> tuple[int | None, str]:
+    """Ana locks (track 1) and has the robot follow; she is unseen for ``gap_s`` seconds (her
+    track is dropped), then a new track appears at ``reappear`` with appearance ``desc``.
+    Returns (locked track, mode) 2 s later."""
+    from agribot.navigation.localisation import PoseEstimate
+    from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
+    from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
+    from behaviours.keys import tree_namespace
+    from behaviours.modes import TreeConfig
+    from behaviours.tree import create_tree, snapshot_writer, tree_reader
+    from behaviours.types import CommandEvent, Snapshot
+
+    rng = np.random.default_rng(3)
+    pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
+    tracker, guard = PersonTracker(TrackerConfig(drop_in_view=1.0), 0.1), IdentityGuard()
+    ns = tree_namespace()
+    tree, writer, reader = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)
+    skel = np.zeros((17, 4))
+    gone_from, back_at = 4.0, 4.0 + gap_s
+    for k in range(round((back_at + 2.0) * 10)):
+        t = round(k * 0.1, 6)
+        obs = []
+        if t < gone_from:
+            obs = [Observation(skel, np.array([4.0, 0.0, 0.0]), np.array([4.0, 0.0]), 0,
+                               ANA + rng.normal(0, APPEARANCE_SIGMA, 6))]  # fmt: skip
+        elif t >= back_at:
+            xy = np.array(reappear)
+            obs = [Observation(skel, np.array([*xy, 0.0]), xy, 0, desc + rng.normal(0, APPEARANCE_SIGMA, 6))]
+        tracker.update(t, obs, lambda xy: True, pose)
+        locked = reader.locked_id if reader.exists("locked_id") else None
+        doubt, owners = identity_evidence(guard, tracker, t, locked)
+        cmds = ()
+        if k in (30, 31):
+            cmds = (CommandEvent(1, "g", "lock" if k == 30 else "follow", t, 0.95),)
+        writer.snapshot = Snapshot(t=t, pose=(0.0, 0.0, 0.0), commands=cmds,
+                                   people=tuple(people_in_view(tracker, pose, t)),
+                                   known_tracks=frozenset(tracker.tracks), identity_doubt=doubt,
+                                   owner_tracks=owners)  # fmt: skip
+        tree.tick()
+        follow_lock_owner(guard, locked, reader.locked_id, reader.decisions, t)
+    return reader.locked_id, reader.mode.value
+
+
+def test_the_lock_follows_her_to_a_new_track_where_she_could_have_walked() -> None:
+    locked, mode = _reid_run(gap_s=2.0, reappear=(4.5, 0.5), desc=ANA)
+    assert locked is not None and locked != 1 and mode == "follow"
+
+
+def test_no_reidentification_of_a_stranger_or_of_her_look_alike_too_far_away() -> None:
+    # her lock stays with her lost track (the robot holds and waits for her)
+    assert _reid_run(gap_s=2.0, reappear=(4.5, 0.5), desc=BOB) == (1, "follow")
+    assert _reid_run(gap_s=1.5, reappear=(12.0, 3.0), desc=ANA) == (1, "follow")  # 8.5 m in 1.5 s

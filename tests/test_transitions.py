@@ -36,10 +36,12 @@ class Harness:
     def send(self, track: int | None, command: str | None, reset: bool = False, known: frozenset[int] | None = None,
              doubt: str | None = None, owners: frozenset[int] = frozenset()) -> None:  # fmt: skip
         cmds = () if command is None else (CommandEvent(track, "g", command, self.t, 0.95),)  # type: ignore[arg-type]
-        people = (Person(LOCKED, 3.0, 0.0, True), Person(OTHER, 3.0, 1.5, True))
+        known = frozenset({LOCKED, OTHER}) if known is None else known
+        everyone = (Person(LOCKED, 3.0, 0.0, True), Person(OTHER, 3.0, 1.5, True))
+        people = tuple(p for p in everyone if p.track_id in known)
         self.writer.snapshot = Snapshot(
             t=self.t, pose=self.pose, commands=cmds, people=people,
-            known_tracks=frozenset({LOCKED, OTHER}) if known is None else known, sites={"site": (20.0, 0.0)},
+            known_tracks=known, sites={"site": (20.0, 0.0)},
             target_site="site", operator_reset=reset, identity_doubt=doubt, owner_tracks=owners,
         )  # fmt: skip
         self.tree.tick()
@@ -128,12 +130,14 @@ def test_follow_halts_when_the_target_is_lost() -> None:
 
 def test_follow_distance_switches_with_activity() -> None:
     h = reach(Mode.FOLLOW)
-    for activity, d_goal in (("harvest_crouch", 2.0), ("loading", 1.0), ("transition", 1.0), (None, 2.0)):
+    steps = [("loading", 2.0)] + [("harvest_crouch", 2.0)] * 11 + [("loading", 1.0), ("transition", 1.0), (None, 2.0)]
+    for activity, d_goal in steps:  # near only after harvesting; released once she is 3 m away
         h.writer.snapshot = Snapshot(t=h.t, pose=(0.0, 0.0, 0.0), people=(Person(LOCKED, 3.0, 0.0, True),),
                                      known_tracks=frozenset({LOCKED}), locked_activity=activity)  # fmt: skip
         h.tree.tick()
         assert h.reader.goal.kind == "follow"
         assert h.reader.goal.d_goal == pytest.approx(d_goal)
+        h.t = round(h.t + 0.1, 6)
 
 
 def test_return_records_where_navigation_began() -> None:
@@ -153,8 +157,8 @@ def test_anyone_may_stop_the_robot_in_every_mode(mode: Mode) -> None:
     assert d.accepted and d.track_id == OTHER and "anyone may stop" in d.reason
 
 
-def _lost_while_navigating(authority: Authority | None = None) -> Harness:
-    h = Harness(authority)
+def _lost_while_navigating(**authority: float) -> Harness:
+    h = Harness(Authority(reacquire_within=0.0, **authority))  # type: ignore[arg-type]
     for c in ("lock", "navigate"):
         h.send(LOCKED, c)
     h.send(None, None, known=frozenset({OTHER}))  # her track is gone: she sent the robot away
@@ -172,7 +176,7 @@ def test_no_bystander_lock_while_the_robot_is_on_its_workers_errand() -> None:
 
 
 def test_takeover_waits_as_configured_once_the_robot_has_stopped() -> None:
-    h = _lost_while_navigating(Authority(takeover_after=2.0))
+    h = _lost_while_navigating(takeover_after=2.0)
     h.send(OTHER, "pause", known=frozenset({OTHER}))
     assert h.mode is Mode.NAVIGATE  # only her commands
     h.tree.root.children[0].bb.mode = Mode.IDLE  # arrived (as the arbiter does on nav_status)
@@ -184,7 +188,7 @@ def test_takeover_waits_as_configured_once_the_robot_has_stopped() -> None:
 
 
 def test_without_takeover_only_the_lost_worker_may_lock_again() -> None:
-    h = _lost_while_navigating(Authority(takeover=False))
+    h = _lost_while_navigating(takeover=False)
     h.tree.root.children[0].bb.mode = Mode.IDLE
     h.send(OTHER, "lock", known=frozenset({OTHER}))
     assert h.reader.locked_id is None and "takeover is off" in h.reader.decisions[-1].reason
@@ -216,3 +220,15 @@ def test_two_trees_in_one_process_keep_their_own_state() -> None:
     tb.tick()
     create_tree(TreeConfig(namespace=tree_namespace()))  # a third tree is built: the latch holds
     assert ra.mode is Mode.ESTOP and rb.mode is Mode.IDLE
+
+
+def test_a_lost_worker_keeps_her_lock_while_the_robot_looks_for_her() -> None:
+    h = Harness(Authority(reacquire_within=2.0))
+    for c in ("lock", "follow"):
+        h.send(LOCKED, c)
+    for _ in range(15):  # her track is gone for 1.5 s: still hers, the robot holds
+        h.send(OTHER, "lock", known=frozenset({OTHER}))
+        assert h.reader.locked_id == LOCKED and h.mode is Mode.FOLLOW and h.reader.goal.kind == "stop"
+    for _ in range(6):
+        h.send(None, None, known=frozenset({OTHER}))
+    assert h.reader.locked_id is None and h.mode is Mode.IDLE  # 2 s: released as lost

@@ -93,6 +93,7 @@ class IdentityGuard:
     _tracks: dict[int, _History] = field(default_factory=dict)
     reference: np.ndarray | None = None  # the lock owner's descriptor (6,)
     owner_track: int | None = None
+    owner_seen: tuple[float, tuple[float, float]] | None = None  # (t [s], world xy [m]) she was last tracked
 
     def observe(self, track_id: int, t: float, descriptor: np.ndarray | None) -> None:
         """Record this tick's descriptor (6,) of ``track_id`` (None or all-NaN: nothing seen)."""
@@ -127,7 +128,7 @@ class IdentityGuard:
 
     def release(self) -> None:
         """The lock ended by the owner's own command or an operator reset: forget the owner."""
-        self.owner_track, self.reference = None, None
+        self.owner_track, self.reference, self.owner_seen = None, None, None
 
     def distance(self, track_id: int, t: float) -> float:
         """Chromaticity distance of the track's recent window to the owner's reference (NaN: unknown)."""

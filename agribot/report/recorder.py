@@ -6,7 +6,8 @@ gesture, command, why), ``safety`` (the governor's interventions when they chang
 ``collision``, ``plan`` (mode, points, length_m: a new planned path),
 ``identity_switch`` (track, from, to, locked: a confirmed track's detections
 now come from a different real person than before), ``lock_released`` (track, worker, why:
-the locked worker was lost, or her track no longer looks like her). Ground truth (who a track really is,
+the locked worker was lost, or her track no longer looks like her), ``lock_reacquired`` (track,
+worker, why: she was re-identified on another track and keeps the lock). Ground truth (who a track really is,
 true distances) is used here only.
 """
 
@@ -95,8 +96,9 @@ class Recorder:
         self.obeyed_from_others_now = 0
         for d in decisions:
             who = self._worker_of(tracker, d.track_id) if d.track_id >= 0 else ""
-            if d.command == "release":  # the lock ended without a command: lost, or identity doubt
-                self.events.append({"t": t, "type": "lock_released", "track": d.track_id, "worker": who,
+            if d.command in ("release", "reacquire"):  # the lock ended (lost, identity doubt) or moved
+                kind = "lock_released" if d.command == "release" else "lock_reacquired"
+                self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
                                     "why": d.reason})  # fmt: skip
             elif d.command in COMMANDS:
                 kind = "command_accepted" if d.accepted else "command_ignored"
