@@ -174,7 +174,8 @@ def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: igno
         ("near goal while loading", share(g["near_goal_loading"])),
         ("far goal while harvesting", share(g["far_goal_harvest"])),
         ("wrong near goal (standing/walking)", share(g["wrong_near"])),
-        ("reversing from a still, working worker", f"{g['away_from_still']['ticks']} ticks"),
+        ("reversing from a still worker: loading / harvesting",
+         f"{g['away_from_still']['loading']} / {g['away_from_still']['harvest']} ticks"),
     ]
     for act, q in g["standoff_error_m"].items():
         if q["median"] is not None:

@@ -199,16 +199,19 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
 
 
 class Halt(py_trees.behaviour.Behaviour):
-    """Action: stop the robot, saying why."""
+    """Action: stop the robot, saying why. ``status`` RUNNING keeps its siblings' state alive (a
+    selector that succeeds stops every child, INVALID: a halt for a lost target is not the end
+    of following)."""
 
-    def __init__(self, reason: str, name: str | None = None, namespace: str = keys.NAMESPACE) -> None:
+    def __init__(self, reason: str, name: str | None = None, namespace: str = keys.NAMESPACE,
+                 status: Status = Status.SUCCESS) -> None:  # fmt: skip
         super().__init__(name or f"Halt({reason})")
-        self.reason = reason
+        self.reason, self.result = reason, status
         self.bb = _client(self, (), (keys.GOAL,), namespace)
 
     def update(self) -> Status:
         self.bb.goal = Goal("stop", self.reason)
-        return Status.SUCCESS
+        return self.result
 
 
 WALKING_AWAY = 0.3  # [m/s] radial speed (Kalman) at which she is leaving the robot, not shifting her feet
@@ -239,24 +242,31 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         self._last_harvest = -math.inf  # [s] the last tick of a harvest label held HARVEST_EVIDENCE
         self._harvest_since: float | None = None
 
-    def initialise(self) -> None:
-        self.near_held, self._release_since, self._last_harvest, self._harvest_since = False, None, -math.inf, None
+    def terminate(self, new_status: Status) -> None:
+        """Leaving follow mode (INVALID: the mode guard pre-empted it) forgets the hold and the
+        harvest evidence; a momentary FAILURE (target lost for a tick) keeps them."""
+        if new_status is Status.INVALID:
+            self.near_held, self._release_since, self._last_harvest, self._harvest_since = False, None, -math.inf, None
 
-    def _hold_near(self, snap: Snapshot, distance: float, radial_speed: float) -> bool:
-        """Whether the near goal stays (see the class docstring); updates the hold's state.
-        ``_release_since`` is when the current run of harvest/walking labels began."""
-        f, act = self.config.following, snap.locked_activity
-        back_to_work = act is not None and (act.startswith("harvest_") or act == "walking")
-        if not back_to_work:
+    def _evidence(self, snap: Snapshot) -> None:
+        """Track the recognised labels every tick, target seen or not: when a run of harvest or
+        walking labels began (``_release_since``), and the last tick of a harvest label held
+        ``HARVEST_EVIDENCE`` (``_last_harvest``)."""
+        act = snap.locked_activity
+        if act is not None and (act.startswith("harvest_") or act == "walking"):
+            self._release_since = snap.t if self._release_since is None else self._release_since
+        else:
             self._release_since = None
-        elif self._release_since is None:
-            self._release_since = snap.t
         if act is not None and act.startswith("harvest_"):
             self._harvest_since = snap.t if self._harvest_since is None else self._harvest_since
             if snap.t - self._harvest_since >= HARVEST_EVIDENCE - 1e-9:  # a flicker is no evidence
                 self._last_harvest = snap.t
         else:
             self._harvest_since = None
+
+    def _hold_near(self, snap: Snapshot, distance: float, radial_speed: float) -> bool:
+        """Whether the near goal stays (see the class docstring); updates the hold's state."""
+        f, act = self.config.following, snap.locked_activity
         plausible = f.near_after_harvest <= 0.0 or snap.t - self._last_harvest <= f.near_after_harvest
         if act in NEAR_ACTIVITIES and plausible:
             self.near_held = True
@@ -269,6 +279,7 @@ class FollowTarget(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
+        self._evidence(snap)
         person = snap.person(self.bb.locked_id)
         if person is None or not person.target_ok:
             return Status.FAILURE

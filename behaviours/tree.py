@@ -37,7 +37,8 @@ def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviou
     config = config or TreeConfig()
     ns = config.namespace
     follow = py_trees.composites.Selector("FollowOrHalt", memory=False, children=[
-        FollowTarget(config), Halt("target lost", name="HaltTargetLost", namespace=ns)])  # fmt: skip
+        FollowTarget(config),
+        Halt("target lost", name="HaltTargetLost", namespace=ns, status=py_trees.common.Status.RUNNING)])  # fmt: skip
     modes = py_trees.composites.Selector("Modes", memory=False, children=[
         _mode(Mode.ESTOP, EmergencyRetreat(config), ns),
         _mode(Mode.NAVIGATE, NavigateTo("site", config), ns),

@@ -122,7 +122,7 @@ def test_intent_figures_by_hand() -> None:
     s.workers = {"ana": [(3.0, 0.0)] * n}  # she stands still
     g = goal_figures(rec)
     assert g["near_goal_loading"] == {"share": 5 / 10, "n": 10}  # ticks 20..29: 20-24 near, 25-29 far
-    assert g["away_from_still"] == {"ticks": 5, "of": 30 - 0}
+    assert g["away_from_still"] == {"ticks": 5, "of": 30, "loading": 5, "harvest": 0}
     assert g["standoff_error_m"]["loading"]["median"] == pytest.approx(0.1)
     ride = ride_figures(rec)
     assert ride["accel_reversals_per_s"] == pytest.approx(0.0)  # one deceleration step only

@@ -175,8 +175,9 @@ def check(rec: Recorder, exp: Any) -> Check:
         return Check(f"near goal while loading >= {exp.near_goal_loading:g}", ok, got)
     if isinstance(exp, ms.ExpectNoAwayFromStill):
         a = goal_figures(rec)["away_from_still"]
-        ok = (a["ticks"] == 0) == exp.no_reversing_from_still
-        return Check("no reversing from a still, working worker", ok, f"{a['ticks']} of {a['of']} ticks")
+        ok = (a["loading"] == 0) == exp.no_reversing_from_still
+        return Check("no reversing from a still, loading worker", ok,
+                     f"{a['loading']} ticks loading, {a['harvest']} backing off to far while she picks")  # fmt: skip
     if isinstance(exp, ms.ExpectLockKept):
         n = lock_figures(rec)["lock_drops"]
         return Check("lock kept while she is in range", (n == 0) == exp.lock_kept, f"{n} drops")

@@ -10,7 +10,9 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
 - ``wrong_near``: share of standing/walking ticks with the near goal (the same budget after a
   near episode ends);
 - ``away_from_still``: ticks on which the robot reverses (v < -``REVERSING``) while she loads or
-  harvests and stands still (hip speed < ``STILL``) -- backing away from a worker who puts crates on it;
+  harvests and stands still (hip speed < ``STILL``), split into ``loading`` (transition/loading:
+  backing away from a worker who puts crates on it) and ``harvest`` (the robot backing off to
+  the far goal once she is picking again right beside it);
 - ``standoff_error``: |true distance - Eq 15's goal for her true activity| [m] while loading
   and while harvesting, after the budget: median and p95;
 - ride: ``accel_reversals_per_s`` (sign changes of the commanded acceleration beyond
@@ -103,7 +105,9 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
         "near_goal_loading": _share(is_near_goal, loading),
         "far_goal_harvest": _share(follow & ~is_near_goal, harvesting),
         "wrong_near": _share(is_near_goal, other),
-        "away_from_still": {"ticks": int((working_still & reversing).sum()), "of": int(working_still.sum())},
+        "away_from_still": {"ticks": int((working_still & reversing).sum()), "of": int(working_still.sum()),
+                            "loading": int((working_still & reversing & near_act).sum()),
+                            "harvest": int((working_still & reversing & harvest).sum())},
         "standoff_error_m": {"loading": _quantiles(err[loading & np.isfinite(err)]),
                              "harvest": _quantiles(err[harvesting & np.isfinite(err)])},
     }  # fmt: skip
