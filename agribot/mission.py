@@ -437,6 +437,9 @@ class Following(Strict):
     kd: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.1  # [-]
     lost_after: Annotated[Finite, Field(gt=0.0, le=5.0)] = 1.0  # coast the Kalman target at most this long [s]
     feedforward: Bool = True  # add the target's Kalman radial speed to Eq 16's output
+    distance_deadband: Annotated[Finite, Field(ge=0.0, le=0.5)] = 0.03  # [m] |eta| below this is not corrected
+    approach_decel: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.3  # [m/s²] Eq 16's speed is never below the
+    #   profile sqrt(2 a (eta - band)) that brakes at this rate onto the goal; 0: Eq 16 alone
     # Closed-loop rules (README "Following in the loop"):
     reverse_margin: Annotated[Finite, Field(ge=0.0, le=1.0)] = 0.1  # reverse only when she is this much inside the
     #   near stand-off (she stepped towards the robot); never back away from a worker loading or harvesting
@@ -457,7 +460,8 @@ class Smoothing(Strict):
     max_decel: Annotated[Finite, Field(gt=0.0, le=10.0)] | None = None  # [m/s²]; default: robot.max_accel
     max_jerk: Annotated[Finite, Field(gt=0.0, le=100.0)] = 4.0  # [m/s³]
     max_yaw_jerk: Annotated[Finite, Field(gt=0.0, le=200.0)] = 20.0  # [rad/s³]
-    deadband: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.02  # [m/s] smaller speed commands are zero
+    deadband: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.04  # [m/s] smaller speed commands are zero
+    hold_band: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.03  # [m/s] a steady speed is kept within this
 
 
 class Navigation(Strict):

@@ -296,6 +296,9 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         return Status.RUNNING  # RUNNING keeps the hold's state from tick to tick (no initialise)
 
 
+BACK_OUT = 0.3  # [m] beyond min_gap + perception_margin that navigation backs away from someone in front
+
+
 class NavigateTo(py_trees.behaviour.Behaviour):
     """Action: drive to a site (or the navigation start) along the planner's path.
 
@@ -339,6 +342,10 @@ class NavigateTo(py_trees.behaviour.Behaviour):
             return Status.SUCCESS
         step = self.route.update(snap.t, (snap.pose[0], snap.pose[1]), people_in_world(snap))
         self.bb.nav_status, self.bb.nav_reason = step.status, step.reason
+        back = self._back_out(snap) if step.status in ("running", "waiting") else None
+        if back is not None:
+            self.bb.goal = back
+            return Status.RUNNING
         if step.status == "arrived":
             self.bb.goal = Goal("stop", f"arrived at {self.destination}")
             return Status.SUCCESS
@@ -350,6 +357,21 @@ class NavigateTo(py_trees.behaviour.Behaviour):
             return Status.RUNNING
         self.bb.goal = Goal("navigate", f"to {self.destination} ({step.reason})", path=step.path)
         return Status.RUNNING
+
+    def _back_out(self, snap: Snapshot) -> Goal | None:
+        """Reverse straight at ``retreat_speed`` while someone stands closer than ``BACK_OUT``
+        [m] in front of the robot (she was loading at the stand-off when she sent it away: it
+        cannot turn without sweeping a corner into her), if the way back is clear."""
+        s, half_l = self.config.safety, self.config.robot_length / 2.0
+        front = [p for p in snap.people if p.x > half_l and abs(p.y) < self.config.robot_width / 2.0 + s.min_gap
+                 and p.x - half_l < s.min_gap + s.perception_margin + BACK_OUT]  # fmt: skip
+        if not front:
+            return None
+        nearest = min(front, key=lambda p: p.x)
+        if straight_move_blocked(snap, -s.retreat_speed, nearest.track_id, self.config, BACK_OUT) is not None:
+            return None
+        return Goal("velocity", f"to {self.destination}: backing away from the person in front before turning",
+                    v=-s.retreat_speed, w=0.0)  # fmt: skip
 
     def terminate(self, new_status: Status) -> None:
         if new_status is Status.INVALID:
@@ -395,34 +417,42 @@ class EmergencyRetreat(py_trees.behaviour.Behaviour):
 
     def _blocked(self, snap: Snapshot, v: float, nearest: int) -> str | None:
         """Why moving straight at ``v`` [m/s] is unsafe, or None."""
-        s, half_l = self.config.safety, self.config.robot_length / 2.0
-        sign = 1.0 if v > 0 else -1.0
-        for p in snap.people:
-            ahead = sign * p.x - half_l  # [m] in front of the moving end
-            if p.track_id != nearest and ahead > -half_l and math.hypot(max(ahead, 0.0), p.y) < (
-                    s.estop_clearance + self.RETREAT_CHECK):  # fmt: skip
-                return "a person on that side"
-        if sign * nearest_x(snap, nearest) > 0:
-            return "it would approach the person"
-        if self.config.clearance is None:
-            return None
-        now = float(self.config.clearance(self._outline(snap.pose, 0.0)).min())
-        after = float(self.config.clearance(self._outline(snap.pose, sign * self.RETREAT_CHECK)).min())
-        if after < min(s.obstacle_margin, now):
-            return "an obstacle on that side"
-        return None
+        return straight_move_blocked(snap, v, nearest, self.config, self.RETREAT_CHECK)
 
-    def _outline(self, pose: tuple[float, float, float], shift: float) -> np.ndarray:
-        """World points (N, 2) on the robot's outline after moving ``shift`` [m] straight."""
-        x, y, h = pose
-        c, sn = math.cos(h), math.sin(h)
-        hl, hw = self.config.robot_length / 2.0, self.config.robot_width / 2.0
-        xs = np.linspace(-hl, hl, 7) + shift
-        ys = np.linspace(-hw, hw, 4)
-        local = np.concatenate([np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
-                                np.stack([np.full_like(ys, hl + shift), ys], 1),
-                                np.stack([np.full_like(ys, -hl + shift), ys], 1)])  # fmt: skip
-        return np.stack([x + c * local[:, 0] - sn * local[:, 1], y + sn * local[:, 0] + c * local[:, 1]], 1)
+
+def straight_move_blocked(snap: Snapshot, v: float, nearest: int, config: TreeConfig, check: float) -> str | None:
+    """Why moving straight at ``v`` [m/s], away from person ``nearest``, for ``check`` metres is
+    unsafe, or None: another person on that side within ``estop_clearance + check``, moving
+    towards ``nearest``, or (with a map) closer to a static obstacle than ``obstacle_margin``."""
+    s, half_l = config.safety, config.robot_length / 2.0
+    sign = 1.0 if v > 0 else -1.0
+    for p in snap.people:
+        ahead = sign * p.x - half_l  # [m] in front of the moving end
+        if p.track_id != nearest and ahead > -half_l and math.hypot(max(ahead, 0.0), p.y) < (
+                s.estop_clearance + check):  # fmt: skip
+            return "a person on that side"
+    if sign * nearest_x(snap, nearest) > 0:
+        return "it would approach the person"
+    if config.clearance is None:
+        return None
+    now = float(config.clearance(_outline(config, snap.pose, 0.0)).min())
+    after = float(config.clearance(_outline(config, snap.pose, sign * check)).min())
+    if after < min(s.obstacle_margin, now):
+        return "an obstacle on that side"
+    return None
+
+
+def _outline(config: TreeConfig, pose: tuple[float, float, float], shift: float) -> np.ndarray:
+    """World points (N, 2) on the robot's outline after moving ``shift`` [m] straight."""
+    x, y, h = pose
+    c, sn = math.cos(h), math.sin(h)
+    hl, hw = config.robot_length / 2.0, config.robot_width / 2.0
+    xs = np.linspace(-hl, hl, 7) + shift
+    ys = np.linspace(-hw, hw, 4)
+    local = np.concatenate([np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
+                            np.stack([np.full_like(ys, hl + shift), ys], 1),
+                            np.stack([np.full_like(ys, -hl + shift), ys], 1)])  # fmt: skip
+    return np.stack([x + c * local[:, 0] - sn * local[:, 1], y + sn * local[:, 0] + c * local[:, 1]], 1)
 
 
 def nearest_x(snap: Snapshot, track_id: int) -> float:

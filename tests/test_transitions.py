@@ -232,3 +232,20 @@ def test_a_lost_worker_keeps_her_lock_while_the_robot_looks_for_her() -> None:
     for _ in range(6):
         h.send(None, None, known=frozenset({OTHER}))
     assert h.reader.locked_id is None and h.mode is Mode.IDLE  # 2 s: released as lost
+
+
+def test_navigation_backs_away_from_her_before_turning_when_she_stands_at_the_stand_off() -> None:
+    h = Harness()
+    for c in ("lock", "navigate"):
+        h.send(LOCKED, c)
+    site = {"sites": {"site": (-20.0, 0.0)}, "target_site": "site"}
+    her = Person(LOCKED, 1.05, 0.0, True)  # 0.45 m in front of the robot's front: no room to turn
+    h.writer.snapshot = Snapshot(t=h.t, pose=h.pose, people=(her,), known_tracks=frozenset({LOCKED}), **site)
+    h.tree.tick()
+    g = h.reader.goal
+    assert g.kind == "velocity" and g.v < 0.0 and g.w == 0.0 and "backing away" in g.reason
+    him = Person(OTHER, -1.5, 0.2, True)  # someone behind: it does not back into him
+    h.writer.snapshot = Snapshot(t=h.t + 0.1, pose=h.pose, people=(her, him), known_tracks=frozenset({LOCKED, OTHER}),
+                                 **site)  # fmt: skip
+    h.tree.tick()
+    assert h.reader.goal.kind != "velocity"

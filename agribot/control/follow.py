@@ -66,6 +66,8 @@ def pure_pursuit_omega(v: float, eta: float, x: float, y: float, kp: float,
 
 
 RETREAT_BAND = 0.3  # [m] inside a far goal before backing off to it: noise around the goal never reverses
+FEEDFORWARD_TAU = 1.0  # [s] time constant of the feed-forward speed's low-pass
+CREEP = 0.06  # [m/s] the least forward speed outside the goal's band (above the smoother's deadband)
 
 
 @dataclass
@@ -79,6 +81,7 @@ class FollowController:
 
     def __post_init__(self) -> None:
         self.pid = PID(self.cfg.kp, self.cfg.ki, self.cfg.kd, -self.max_reverse, self.max_speed)
+        self._ff = 0.0  # [m/s] low-passed feed-forward speed
 
     @property
     def reverse_below(self) -> float:
@@ -88,6 +91,7 @@ class FollowController:
 
     def reset(self) -> None:
         self.pid.reset()
+        self._ff = 0.0
 
     def command(self, x: float, y: float, d_goal: float, dt: float, radial_speed: float = 0.0,
                 may_reverse: bool = False) -> tuple[float, float, float]:  # fmt: skip
@@ -95,15 +99,30 @@ class FollowController:
 
         ``radial_speed`` [m/s] is the target's own speed away from the robot (Kalman
         estimate); with ``cfg.feedforward`` it is added to Eq 16's output so a walking
-        worker is followed without the steady lag of a pure PID (eta = v / Kp). The robot
+        worker is followed without the steady lag of a pure PID (eta = v / Kp); it is
+        low-passed (``FEEDFORWARD_TAU``), and Eq 16 acts on eta less ``cfg.distance_deadband``. The robot
         reverses only inside the near stand-off (:attr:`reverse_below`), or, with ``may_reverse``,
         to back off to a far ``d_goal`` it is more than ``RETREAT_BAND`` inside of.
         """
         d = math.hypot(x, y)
         eta = d - d_goal
-        v = self.pid.step(eta, dt)
-        if self.cfg.feedforward and eta > 0.0:  # never feed forward when already too close
-            v = min(max(v + max(radial_speed, 0.0), -self.max_reverse), self.max_speed)
+        band = self.cfg.distance_deadband
+        # Within +-band of the goal there is nothing to correct: the robot just matches her speed
+        # (no limit cycle of "a little closer, stop, a little closer" round a slowly drifting worker).
+        v = self.pid.step(math.copysign(max(abs(eta) - band, 0.0), eta), dt)
+        ff = max(radial_speed, 0.0) if self.cfg.feedforward else 0.0
+        self._ff += (ff - self._ff) * min(dt / FEEDFORWARD_TAU, 1.0)  # the Kalman speed, low-passed
+        if self.cfg.feedforward:
+            # Full feed-forward from the goal outwards, fading to none 2 bands too close: no switch
+            # for distance noise to toggle, and never feed forward when clearly too close.
+            share = min(max((eta + 2.0 * band) / (2.0 * band), 0.0), 1.0) if band > 0 else float(eta > 0.0)
+            v = min(max(v + share * self._ff, -self.max_reverse), self.max_speed)
+        if eta > band and self.cfg.approach_decel > 0.0:
+            # Never slower than the constant-deceleration profile that stops at the goal's band:
+            # Eq 16's exponential tail alone spends a whole loading closing the last 20 cm.
+            v = max(v, min(math.sqrt(2.0 * self.cfg.approach_decel * (eta - band)), self.max_speed))
+        if eta > band and 0.0 < v < CREEP:
+            v = CREEP  # close the last centimetres to the goal instead of stalling short of it
         if v < 0.0 and d > self.reverse_below and not (may_reverse and eta < -RETREAT_BAND):
             # Too close for the far goal but not inside the near stand-off: wait for her to move
             # on instead of backing away from a worker who loads or picks right there (unless the

@@ -1,10 +1,12 @@
 """Velocity smoother between the controllers and the safety governor (style.md: Nav2's
 ``velocity_smoother``): the commanded speed and turn rate change no faster than the robot's
 acceleration limits, the acceleration no faster than the jerk limit, and tiny commands are
-zero (deadband). Open-loop like Nav2's default: the state is the last command *sent*, which
-the runtime reports back with :meth:`VelocitySmoother.sent` after the governor -- so a stop the
-governor imposes is where the smoother continues from. Stopping stays immediate where the
-governor demands it: the smoother runs before it, never after.
+zero (deadband); a steady speed is kept while the wanted one stays within ``hold_band`` of it
+(noise in the target's speed does not make the robot surge and ease every tick). Open-loop
+like Nav2's default: the state is the last command *sent*, which the runtime reports back with
+:meth:`VelocitySmoother.sent` after the governor -- so a stop the governor imposes is where the
+smoother continues from. Stopping stays immediate where the governor demands it: the smoother
+runs before it, never after.
 """
 
 from __future__ import annotations
@@ -56,6 +58,8 @@ class VelocitySmoother:
         r, c = self.robot, self.cfg
         if abs(v) < c.deadband:
             v = 0.0
+        elif abs(v - self.v) < c.hold_band and self.a == 0.0 and v * self.v > 0.0:
+            v = self.v  # a change this small is noise in the target's speed: keep the ride steady
         decel = c.max_decel if c.max_decel is not None else r.max_accel
         sv, self.a = _step(v, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         sw, self.alpha = _step(w, self.w, self.alpha, r.max_yaw_accel, r.max_yaw_accel, c.max_yaw_jerk, dt)
