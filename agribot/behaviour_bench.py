@@ -56,6 +56,7 @@ from rich.table import Table
 from agribot.mission import COMMANDS, Mission
 from agribot.navigation.geodesy import LocalFrame
 from agribot.report.output import write_json
+from agribot.sweep import load_trials, ray_map
 
 TAG = 0xBE4A  # mixed into every family's generator
 TUNE_SEEDS = (0, 10_000)  # [first, end) of the tuning split
@@ -513,41 +514,6 @@ def _params(m: Mission) -> dict[str, Any]:
             "weeds": len(m.world.occlusion_zones)}  # fmt: skip
 
 
-def _load_done(log: Path) -> dict[str, dict[str, Any]]:
-    """Finished trials in ``log`` by key; a line cut short by a kill is dropped (rerun) and the file is
-    given a final newline so the next trial starts a line of its own."""
-    if not log.exists():
-        return {}
-    text = log.read_text()
-    if text and not text.endswith("\n"):
-        with log.open("a") as f:
-            f.write("\n")
-    done = {}
-    for line in text.splitlines():
-        try:
-            t = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        done[t["key"]] = t
-    return done
-
-
-def _ray_results(specs: list[TrialSpec], jobs: int, address: str) -> Iterator[dict[str, Any]]:
-    """``run_trial`` of every spec as Ray tasks, in completion order (Ray set up as ``agribot sweep``)."""
-    from agribot.sweep import _ray_init
-
-    ray, started = _ray_init(address, jobs)
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=1)(run_trial)
-        pending = [remote.remote(s) for s in specs]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=min(len(pending), 8), timeout=1.0)
-            yield from ray.get(done)
-    finally:
-        if started:
-            ray.shutdown()
-
-
 def _pool_results(specs: list[TrialSpec], jobs: int) -> Iterator[dict[str, Any]]:
     """``run_trial`` of every spec on ``jobs`` processes (in this one for 1), in completion order."""
     if jobs <= 1:
@@ -564,14 +530,14 @@ def run_trials(specs: list[TrialSpec], out: Path, jobs: int, ray: str | None = N
     """Run (or resume from ``out``/trials.jsonl) every spec; returns their rows in spec order."""
     out.mkdir(parents=True, exist_ok=True)
     log = out / "trials.jsonl"
-    done = _load_done(log)
+    done = load_trials(log)
     todo = [sp for sp in specs if trial_key(*sp) not in done]
     columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, disable=not progress, transient=True) as bar, log.open("a") as f:
         task = bar.add_task(f"behaviour ({len(specs) - len(todo)} done, {len(todo)} to run)", total=len(todo))
         results: Iterable[dict[str, Any]] = []
         if todo:
-            results = _ray_results(todo, jobs, ray) if ray else _pool_results(todo, jobs)
+            results = ray_map(run_trial, todo, jobs, ray) if ray else _pool_results(todo, jobs)
         for r in results:  # each finished trial is on disk before the next is awaited (resumable)
             f.write(json.dumps(r, sort_keys=True) + "\n")
             f.flush()

@@ -21,7 +21,7 @@ import itertools
 import json
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from pathlib import Path
@@ -121,11 +121,12 @@ def _ray_init(address: str, jobs: int):  # type: ignore[no-untyped-def]
     return ray, True
 
 
-def _ray_map(address: str, specs: list[tuple[str, int, float, float]], jobs: int):  # type: ignore[no-untyped-def]
-    """Yield ``run_trial(spec)`` for every spec, in completion order, from Ray tasks."""
+def ray_map(fn: Callable[[Any], dict[str, Any]], specs: list[Any], jobs: int,
+            address: str) -> Iterator[dict[str, Any]]:  # fmt: skip
+    """Yield ``fn(spec)`` for every spec, in completion order, from Ray tasks (``_ray_init``)."""
     ray, started = _ray_init(address, jobs)
     try:
-        remote = ray.remote(num_cpus=1, max_retries=1)(run_trial)
+        remote = ray.remote(num_cpus=1, max_retries=1)(fn)
         pending = [remote.remote(s) for s in specs]
         while pending:
             done, pending = ray.wait(pending, num_returns=min(len(pending), 8), timeout=1.0)
@@ -135,23 +136,29 @@ def _ray_map(address: str, specs: list[tuple[str, int, float, float]], jobs: int
             ray.shutdown()
 
 
+def load_trials(log: Path) -> dict[str, dict[str, Any]]:
+    """Finished trials in a ``trials.jsonl`` by key. A line cut short by a kill is dropped (that
+    trial runs again) and the file gets a final newline so the next trial starts a line of its own."""
+    text = log.read_text() if log.exists() else ""
+    if text and not text.endswith("\n"):
+        with log.open("a") as f:
+            f.write("\n")
+    done: dict[str, dict[str, Any]] = {}
+    for line in text.splitlines():
+        try:
+            t = json.loads(line)
+        except json.JSONDecodeError:  # blank, or cut short when a run was killed: run it again
+            continue
+        done[t["key"]] = t
+    return done
+
+
 def sweep(missions: list[Path], seeds: int, noise: list[float], occlusion: list[float], out: Path,
           jobs: int, ray_address: str | None = None, progress: bool = True) -> list[dict[str, Any]]:  # fmt: skip
     """Run (or resume) a sweep; returns every trial's figures."""
     out.mkdir(parents=True, exist_ok=True)
     log = out / "trials.jsonl"
-    done: dict[str, dict[str, Any]] = {}
-    text = log.read_text() if log.exists() else ""
-    if text and not text.endswith("\n"):
-        with log.open("a") as f:
-            f.write("\n")  # end a line cut short by a kill, so the next trial starts a line of its own
-    if text:
-        for line in text.splitlines():
-            try:
-                t = json.loads(line)
-            except json.JSONDecodeError:  # blank, or cut short when a sweep was killed: run it again
-                continue
-            done[t["key"]] = t
+    done = load_trials(log)
     specs = [(str(p), s, n, o) for p, s, n, o in itertools.product(missions, range(seeds), noise, occlusion)]
     todo = [sp for sp in specs if trial_key(Path(sp[0]).stem, sp[1], sp[2], sp[3]) not in done]
     with Progress(disable=not progress, transient=True) as bar, log.open("a") as f, ExitStack() as stack:
@@ -160,7 +167,7 @@ def sweep(missions: list[Path], seeds: int, noise: list[float], occlusion: list[
         if not todo:
             results = []
         elif ray_address:
-            results = _ray_map(ray_address, todo, jobs)
+            results = ray_map(run_trial, todo, jobs, ray_address)
         elif jobs > 1:
             pool = stack.enter_context(ProcessPoolExecutor(jobs))
             results = pool.map(run_trial, todo, chunksize=2)
