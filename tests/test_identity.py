@@ -86,7 +86,9 @@ def test_crop_appearance_reads_the_torso_and_thigh_colours() -> None:
     desc = crop_appearance(img, kp)
     assert desc[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
     assert desc[3:] == pytest.approx(chromaticity(np.array([60, 60, 180])), abs=0.08)
-    kp[13, 2] = 0.1  # a knee not seen: no leg colour
+    kp[[6, 12], 2] = 0.0  # her right side out of the image: the strip along her left side
+    assert crop_appearance(img, kp)[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
+    kp[[13, 14], 2] = 0.1  # no knee seen: no leg colour
     assert np.isnan(crop_appearance(img, kp)[3:]).all()
 
 

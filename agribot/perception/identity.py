@@ -48,28 +48,53 @@ def appearance_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 def crop_appearance(image_bgr: np.ndarray, keypoints: np.ndarray, min_conf: float = 0.5) -> np.ndarray:
     """The descriptor (6,) of one detection in a BGR image (H, W, 3): mean colour inside the torso
-    polygon (shoulders 5, 6 and hips 11, 12 of COCO-17 ``keypoints`` (17, 3) u, v [px], conf) and
-    inside the thigh quadrilateral (hips 11, 12 and knees 13, 14); NaN for a part not seen."""
+    (COCO-17 shoulders 5, 6 over hips 11, 12 of ``keypoints`` (17, 3) u, v [px], conf) and the
+    thighs (hips 11, 12 over knees 13, 14); with one side of the body out of the image, a strip
+    along the side that is seen (shoulder to hip, hip to knee). NaN for a part not seen."""
+    out = np.full(DESCRIPTOR, np.nan)
+    for k, (left, right) in enumerate((((5, 11), (6, 12)), ((11, 13), (12, 14)))):
+        poly = _part_polygon(keypoints, left, right, min_conf)
+        if poly is None:
+            continue
+        colour = _mean_inside(image_bgr, poly)
+        if colour is not None:
+            out[3 * k:3 * k + 3] = chromaticity(colour[::-1])  # BGR -> RGB
+    return out
+
+
+def _part_polygon(kp: np.ndarray, left: tuple[int, int], right: tuple[int, int],
+                  min_conf: float) -> np.ndarray | None:  # fmt: skip
+    """Pixel polygon (N, 2) of a body part bounded by two (upper, lower) joint pairs: the quad
+    when both sides are seen, else a strip a quarter of its length wide along the seen side."""
+    def ok(j: int) -> bool:
+        return bool(np.isfinite(kp[j, :2]).all() and kp[j, 2] >= min_conf)
+
+    if all(ok(j) for j in (*left, *right)):
+        return kp[[left[0], right[0], right[1], left[1]], :2]
+    side = left if ok(left[0]) and ok(left[1]) else right if ok(right[0]) and ok(right[1]) else None
+    if side is None:
+        return None
+    a, b = kp[side[0], :2], kp[side[1], :2]
+    along = b - a
+    half = 0.125 * np.array([-along[1], along[0]])
+    return np.stack([a - half, a + half, b + half, b - half])
+
+
+def _mean_inside(image: np.ndarray, poly: np.ndarray) -> np.ndarray | None:
+    """Mean colour (3,) of the pixels inside ``poly`` (N, 2) [px], or None if it covers too few."""
     import cv2
 
-    out = np.full(DESCRIPTOR, np.nan)
-    h, w = image_bgr.shape[:2]
-    for k, joints in enumerate(((5, 6, 12, 11), (11, 12, 14, 13))):
-        pts = keypoints[list(joints)]
-        if not (np.isfinite(pts[:, :2]).all() and (pts[:, 2] >= min_conf).all()):
-            continue
-        poly = np.round(pts[:, :2]).astype(np.int32)
-        x0, y0 = np.clip(poly.min(axis=0), 0, [w - 1, h - 1])
-        x1, y1 = np.clip(poly.max(axis=0) + 1, 1, [w, h])
-        if x1 - x0 < 2 or y1 - y0 < 2:
-            continue
-        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        cv2.fillConvexPoly(mask, poly - [x0, y0], 1)
-        if mask.sum() < 4:
-            continue
-        b, g, r, _ = cv2.mean(image_bgr[y0:y1, x0:x1], mask=mask)
-        out[3 * k:3 * k + 3] = chromaticity(np.array([r, g, b]))
-    return out
+    h, w = image.shape[:2]
+    pts = np.round(poly).astype(np.int32)
+    x0, y0 = np.clip(pts.min(axis=0), 0, [w - 1, h - 1])
+    x1, y1 = np.clip(pts.max(axis=0) + 1, 1, [w, h])
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return None
+    mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.fillConvexPoly(mask, pts - [x0, y0], 1)
+    if mask.sum() < 4:
+        return None
+    return np.array(cv2.mean(image[y0:y1, x0:x1], mask=mask)[:3])
 
 
 @dataclass

@@ -49,6 +49,7 @@ class Series:
 
 
 SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
+SPLIT_HITS = 5  # her detections on another track before it counts as a split (not a ghost of noise)
 
 
 class Recorder:
@@ -79,6 +80,7 @@ class Recorder:
         self.gesture_episodes: list[tuple[str, str, float, float]] = []
         self.locked_splits = 0  # the locked worker seen on a new track (count_locked_splits)
         self._split_person, self._split_tracks, self._split_until = -1, set[int](), math.inf
+        self._split_hits: dict[int, int] = {}
 
     def _worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
         tr = tracker.tracks.get(track_id) if track_id is not None else None
@@ -206,11 +208,11 @@ class Recorder:
     def count_locked_splits(self, t: float, tracker: PersonTracker, locked: int | None,
                             decisions: list[Decision]) -> None:  # fmt: skip
         """Splits of the locked worker's track: while she is locked, or within ``SPLIT_WINDOW``
-        seconds after her lock was lost, she (truth) is detected on a confirmed track that is
-        not the locked one and that she had not been seen on before (she came back as a stranger)."""
+        seconds after her lock was lost, she (truth) is detected ``SPLIT_HITS`` times on a confirmed
+        track that is not the locked one (she moved to a new track, or came back as a stranger)."""
         if any(d.command == "lock" and d.accepted for d in decisions) and locked in tracker.tracks:
             self._split_person = tracker.tracks[locked].last_person
-            self._split_tracks = {locked}
+            self._split_tracks, self._split_hits = {locked}, {}
             self._split_until = math.inf
         elif any(d.command == "release" for d in decisions):
             self._split_until = t + SPLIT_WINDOW
@@ -221,6 +223,9 @@ class Recorder:
         for tr in tracker.confirmed():
             seen_now = abs(tr.last_seen - t) < 1e-6
             if seen_now and tr.last_person == self._split_person and tr.id not in self._split_tracks:
+                self._split_hits[tr.id] = self._split_hits.get(tr.id, 0) + 1
+                if self._split_hits[tr.id] < SPLIT_HITS:
+                    continue  # a ghost track of a few noisy detections is not her moving over
                 self._split_tracks.add(tr.id)
                 self.locked_splits += 1
                 self.events.append({"t": t, "type": "locked_split", "track": tr.id,

@@ -111,10 +111,10 @@ class Simulator:
 
     def _appearance(self, d: Detection) -> np.ndarray:
         """The clothing descriptor (6,) a detection's image would give: chromaticity of the worker's
-        top (torso seen: shoulders and hips) and bottom (hips and knees seen), with per-frame noise
+        top (a shoulder and the hip below it seen) and bottom (a hip and its knee seen), with per-frame noise
         of ``APPEARANCE_SIGMA`` (lighting, folds, the crop's edges)."""
         seen = d.keypoints[:, 2] >= 0.5
-        parts = (seen[[5, 6, 11, 12]].all(), seen[[11, 12, 13, 14]].all())
+        parts = ((seen[5] and seen[11]) or (seen[6] and seen[12]), (seen[11] and seen[13]) or (seen[12] and seen[14]))
         noise = self.rng_appearance.normal(0.0, APPEARANCE_SIGMA, (2, 3))
         out = chromaticity(self.clothing[d.person]) + noise
         out[~np.asarray(parts)] = np.nan
