@@ -62,7 +62,8 @@ TAG = 0xBE4A  # mixed into every family's generator
 TUNE_SEEDS = (0, 10_000)  # [first, end) of the tuning split
 EVAL_FIRST = 100_000  # first evaluation seed
 #: The seeds every choice in the families (timings, distances, the camera rule) was made on.
-TUNED_ON = "tune seeds 0-11 (the families were built and checked on these; no evaluation seed was run before)"
+TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0-59) and eval seeds 100000-100239 "
+            "(after their first run, three of them were looked into); eval seeds from 100240 were never used")
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
