@@ -238,6 +238,7 @@ class MissionRunner:
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
             sites=self.sim.sites, target_site=m.target_site(), operator_reset=reset,
             perception_age=t - self._last_frame_t, nearby=tuple(nearby), identity_doubt=doubt, owner_tracks=owners,
+            owner_last_seen=self.identity.owner_seen[1] if self.identity.owner_seen else None,
         )  # fmt: skip
         self.writer.snapshot = snap
         self._tick_tree()

@@ -69,7 +69,8 @@ def worker_bearing(snap: Snapshot, track_id: int | None) -> tuple[float, float] 
     from the robot's centre (the camera), or None if unknown.
 
     The fresh robot-frame position when the track is in this snapshot's people, else the
-    tracker's world position (a coasting track) through the estimated pose.
+    tracker's world position (a coasting track), else where the lock owner was last tracked
+    (``Snapshot.owner_last_seen``: her track is gone), through the estimated pose.
     """
     if track_id is None:
         return None
@@ -77,6 +78,8 @@ def worker_bearing(snap: Snapshot, track_id: int | None) -> tuple[float, float] 
     if person is not None:
         return math.atan2(person.y, person.x), math.hypot(person.x, person.y)
     where = snap.track_positions.get(track_id)
+    if where is None:
+        where = snap.owner_last_seen  # her track is gone: where she was last tracked
     if where is None:
         return None
     x, y, h = snap.pose

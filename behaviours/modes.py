@@ -461,14 +461,21 @@ def nearest_x(snap: Snapshot, track_id: int) -> float:
     return p.x if p is not None else 0.0
 
 
+SEARCH_AFTER = 1.0  # [s] out of sight before the robot starts looking for her
+SEARCH_RATE = 0.3  # [rad/s] of the search sweep
+SEARCH_LOOKAHEAD = 1.0  # [s] of the sweep checked against people and boxes each tick
+
+
 class HoldForWorker(py_trees.behaviour.Behaviour):
     """Action while the robot waits, locked, for the worker's next gesture (``locked``, ``pause``).
 
     It stays where it is and turns in place to face the locked worker (``behaviours.facing``:
     yaw only, bounded rate, hysteresis), so her arms are inside the camera image; a turn whose
     swept outline would come too close to a person or a solid box is not made. Only the locked
-    worker is ever turned to. It keeps RUNNING while its mode lasts, so the turn's hysteresis
-    state survives from tick to tick.
+    worker is ever turned to. When she has been out of sight ``SEARCH_AFTER`` seconds and the
+    robot already faces where she was last tracked, it sweeps slowly on (``SEARCH_RATE``, the
+    same safety check) to look for her: re-identification then gives her lock a new track. It
+    keeps RUNNING while its mode lasts, so the turn's hysteresis state survives from tick to tick.
     """
 
     def __init__(self, config: TreeConfig, waiting: str = "waiting for the locked worker",
@@ -477,9 +484,25 @@ class HoldForWorker(py_trees.behaviour.Behaviour):
         self.config, self.waiting = config, waiting
         self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
         self.turning = False
+        self._unseen_since: float | None = None  # [s] since when she is not in view
+        self._search_dir = 1.0
 
     def initialise(self) -> None:
-        self.turning = False
+        self.turning, self._unseen_since = False, None
+
+    def _search(self, snap: Snapshot, where: tuple[float, float] | None) -> float:
+        """Turn-to-search: the yaw rate [rad/s] of a slow sweep once she has been out of sight
+        ``SEARCH_AFTER`` seconds and the robot already faces where she was (0: no search)."""
+        if snap.person(self.bb.locked_id) is not None:
+            self._unseen_since = None
+            return 0.0
+        self._unseen_since = snap.t if self._unseen_since is None else self._unseen_since
+        if snap.t - self._unseen_since < SEARCH_AFTER:
+            return 0.0
+        if where is not None and abs(where[0]) > self.config.facing.stop:
+            self._search_dir = 1.0 if where[0] > 0 else -1.0  # first face where she was
+            return 0.0
+        return self._search_dir * SEARCH_RATE
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
@@ -487,15 +510,19 @@ class HoldForWorker(py_trees.behaviour.Behaviour):
         where = worker_bearing(snap, self.bb.locked_id)
         w = turn_rate(where[0], where[1], self.turning, c.facing) if where is not None else 0.0
         self.turning = False
-        if where is None or w == 0.0:
+        searching = False
+        if w == 0.0 and self.bb.locked_id is not None:
+            w = self._search(snap, where)
+            searching = w != 0.0
+        if w == 0.0:
             self.bb.goal = Goal("stop", self.waiting)
             return Status.RUNNING
-        bearing = where[0]
+        bearing = w * SEARCH_LOOKAHEAD if searching else where[0]  # type: ignore[index]
         why = sweep_blocked(snap, bearing, c.robot_length, c.robot_width, c.safety, c.clearance)
         if why is not None:
             self.bb.goal = Goal("stop", f"{self.waiting}; not turning to her: {why}")
             return Status.RUNNING
-        self.turning = True
-        self.bb.goal = Goal("velocity", f"{self.waiting}; turning to face her ({math.degrees(bearing):+.0f} deg)",
-                            v=0.0, w=w)  # fmt: skip
+        self.turning = not searching
+        what = "turning to look for her" if searching else f"turning to face her ({math.degrees(bearing):+.0f} deg)"
+        self.bb.goal = Goal("velocity", f"{self.waiting}; {what}", v=0.0, w=w)
         return Status.RUNNING

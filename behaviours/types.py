@@ -64,6 +64,7 @@ class Snapshot:
     # worker who locked (None: no doubt), and tracks that look like the last lock owner
     identity_doubt: str | None = None
     owner_tracks: frozenset[int] = frozenset()
+    owner_last_seen: tuple[float, float] | None = None  # world [m] where the lock owner was last tracked
 
     def person(self, track_id: int | None) -> Person | None:
         return next((p for p in self.people if p.track_id == track_id), None)

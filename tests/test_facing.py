@@ -185,3 +185,28 @@ def test_an_obstacle_in_the_swept_outline_stops_the_turn() -> None:
 def test_facing_rejects_inconsistent_tolerances() -> None:
     with pytest.raises(ValueError, match="stop < half_fov"):
         Facing(half_fov=math.radians(2), stop=math.radians(5))
+
+
+def test_a_locked_robot_looks_for_her_when_she_is_out_of_sight() -> None:
+    from behaviours.keys import tree_namespace
+    from behaviours.modes import TreeConfig
+    from behaviours.tree import create_tree, snapshot_writer, tree_reader
+    from behaviours.types import CommandEvent, Person, Snapshot
+
+    ns = tree_namespace()
+    tree, w, r = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)
+    her = Person(1, 3.0, 0.0, True)
+    w.snapshot = Snapshot(t=0.0, pose=(0.0, 0.0, 0.0), people=(her,), known_tracks=frozenset({1}),
+                          commands=(CommandEvent(1, "g", "lock", 0.0, 0.95),))  # fmt: skip
+    tree.tick()
+    goals = []
+    for k in range(1, 25):  # her track is gone; she was last tracked straight ahead
+        w.snapshot = Snapshot(t=k * 0.1, pose=(0.0, 0.0, 0.0), owner_last_seen=(3.0, 0.0))
+        tree.tick()
+        goals.append(r.goal)
+    assert all(g.kind == "stop" for g in goals[:9])  # the first second: she may just be hidden
+    assert goals[-1].kind == "velocity" and goals[-1].v == 0.0 and goals[-1].w != 0.0
+    assert "look for her" in goals[-1].reason and r.locked_id == 1
+    w.snapshot = Snapshot(t=2.5, pose=(0.0, 0.0, 0.0), people=(her,), known_tracks=frozenset({1}))
+    tree.tick()
+    assert r.goal.kind == "stop"  # found: she is in front again

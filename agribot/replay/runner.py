@@ -262,6 +262,7 @@ class ReplayRunner:
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
             sites={}, target_site=None, operator_reset=False, perception_age=0.0, nearby=tuple(nearby),
             identity_doubt=doubt, owner_tracks=owners,
+            owner_last_seen=self.identity.owner_seen[1] if self.identity.owner_seen else None,
         )  # fmt: skip
         self.writer.snapshot = snap
         self.tree.tick()
