@@ -112,3 +112,15 @@ def test_monitor_flags_the_new_invariants() -> None:
     assert "turning_into_person" in check(SafeCommand(0.0, 1.2, ()), (corner,))
     assert "turning_into_person" not in check(SafeCommand(0.0, -1.2, ()), (corner,))
     assert "obeyed_other_person" in check(SafeCommand(0.0, 0.0, ()), others=1)
+
+
+def test_a_command_from_her_re_identified_track_is_authorised() -> None:
+    from behaviours.types import Decision
+
+    reacquire = Decision(0.0, 12, "reacquire", "", True, "re-identified", Mode.LOCKED, Mode.LOCKED)
+    come = Decision(0.0, 12, "follow", "left_hand_come", True, "", Mode.LOCKED, Mode.FOLLOW)
+    mon = InvariantMonitor(SAFETY, ROBOT)
+    assert mon.check(0.0, Mode.FOLLOW, [reacquire, come], SafeCommand(0.0, 0.0, ()), [], 5, False) == []
+    stranger = Decision(0.0, 12, "follow", "left_hand_come", True, "", Mode.LOCKED, Mode.FOLLOW)
+    assert "unauthorised_mode_change" in InvariantMonitor(SAFETY, ROBOT).check(
+        0.0, Mode.FOLLOW, [stranger], SafeCommand(0.0, 0.0, ()), [], 5, False)

@@ -13,7 +13,8 @@ counts them. Invariants (issue: safety and reliability):
   (|v| <= retreat speed, no turning);
 - ``estop_restart``: the emergency stop is left only through the operator's reset;
 - ``unauthorised_mode_change``: a command from any track but the locked one never changes
-  the mode (locking while nobody is locked, and anyone's emergency stop, are the exceptions);
+  the mode (locking while nobody is locked, and anyone's emergency stop, are the exceptions;
+  a lock re-identified onto a new track this tick is held by that track);
 - ``obeyed_other_person``: no command is obeyed from a *person* other than the one who locked
   (by who is really behind the track, the simulator's truth, not by track id: a track that
   switched people must not pass on the new person's commands); the emergency stop is anyone's;
@@ -125,14 +126,18 @@ class InvariantMonitor:
             if not any(d.command == "reset" and d.accepted for d in decisions):
                 out.append("estop_restart")
             self._estop_since = None
+        holder = locked_before
         for d in decisions:
+            if d.command == "reacquire" and d.accepted:
+                holder = d.track_id  # re-identified: the lock moved to her new track this tick
+                continue
             if d.track_id < 0 or not d.accepted or d.mode_after is d.mode_before:
                 continue
             if d.command == "lock" and d.mode_before is Mode.IDLE:
                 continue
             if d.command == "emergency_stop" and d.mode_after is Mode.ESTOP:
                 continue
-            if d.track_id != locked_before:
+            if d.track_id != holder:
                 out.append("unauthorised_mode_change")
                 break
         if mode is Mode.FOLLOW and target_lost and (abs(v) > EPS or abs(w) > EPS):
