@@ -256,7 +256,7 @@ class MissionRunner:
             v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
             estop=mode is Mode.ESTOP, follow_target_lost=lost,
         )  # fmt: skip
-        self.smoother.sent(safe.v, safe.w, self.dt)
+        self.smoother.sent(safe.v, safe.w)
         clock.lap("control")
         self.recorder.tick(snap, mode, goal, self.reader.decisions, locked, safe, self.tracker)
         self.recorder.nav_start = self.reader.nav_start

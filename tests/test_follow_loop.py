@@ -26,7 +26,7 @@ def test_smoother_respects_acceleration_and_jerk_and_lands_on_the_target() -> No
     for _ in range(40):
         v, _ = sm.smooth(1.0, 0.0, 0.1)
         accs.append((v - sm.v) / 0.1)
-        sm.sent(v, 0.0, 0.1)
+        sm.sent(v, 0.0)
         vs.append(v)
     assert vs[-1] == pytest.approx(1.0)
     assert max(accs) <= ROBOT.max_accel + 1e-9
@@ -37,8 +37,8 @@ def test_smoother_respects_acceleration_and_jerk_and_lands_on_the_target() -> No
 def test_smoother_deadband_and_governor_feedback() -> None:
     sm = VelocitySmoother(Smoothing(deadband=0.02), ROBOT)
     assert sm.smooth(0.015, 0.0, 0.1) == (0.0, 0.0)
-    sm.sent(0.5, 0.0, 0.1)
-    sm.sent(0.0, 0.0, 0.1)  # the governor stopped the robot: the smoother continues from 0
+    sm.sent(0.5, 0.0)
+    sm.sent(0.0, 0.0)  # the governor stopped the robot: the smoother continues from 0
     v, _ = sm.smooth(0.5, 0.0, 0.1)
     assert 0.0 <= v <= ROBOT.max_accel * 0.1 + 1e-9
 

@@ -66,7 +66,7 @@ class VelocitySmoother:
         self._proposed = (sv, sw)
         return sv, sw
 
-    def sent(self, v: float, w: float, dt: float) -> None:
+    def sent(self, v: float, w: float) -> None:
         """The governed command (v, w) that went to the actuator: the smoother continues from
         it. Where the governor changed the smoothed command (a stop, a cap), the command's
         rate of change starts again from zero there: no memory of a slope nobody drove."""

@@ -277,7 +277,7 @@ class ReplayRunner:
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=0.0, estop=mode is Mode.ESTOP,
                                     follow_target_lost=lost)  # fmt: skip
-        self.smoother.sent(safe.v, safe.w, dt)
+        self.smoother.sent(safe.v, safe.w)
         lap("control")
 
         dist = None
