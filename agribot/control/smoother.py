@@ -77,7 +77,3 @@ class VelocitySmoother:
         if w != self._proposed[1]:
             self.alpha = 0.0
         self.v, self.w = v, w
-
-    def reset(self) -> None:
-        self.v = self.w = self.a = self.alpha = 0.0
-        self._proposed = (0.0, 0.0)
