@@ -47,7 +47,8 @@ EVALUATORS = {
 SETUP_ERRORS = (OSError, ValueError, KeyError, RuntimeError, EOFError, pickle.UnpicklingError)
 
 #: Commands with their own argument parsing: name -> module with ``main(argv) -> int``.
-COMMANDS = {"fuzz": "agribot.fuzz", "soak": "agribot.soak", "sweep": "agribot.sweep", "export": "agribot.export"}
+COMMANDS = {"fuzz": "agribot.fuzz", "soak": "agribot.soak", "sweep": "agribot.sweep", "export": "agribot.export",
+            "live": "agribot.live.cli"}
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -261,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
     p_bench.add_argument("--quick", action="store_true", help="fewer repetitions")
     sub.add_parser("fuzz", help="random missions under the safety monitor: agribot fuzz --n 1000")
     sub.add_parser("soak", help="a long mission: memory and tick time over time")
+    sub.add_parser("live", help="the stack as a Zenoh peer of a ROS 2 robot: agribot live --connect tcp/HOST:7447")
     sub.add_parser("export", help="ONNX export of the three networks with a torch parity check")
     sub.add_parser("sweep", help="Monte Carlo over missions x seeds x noise x occlusion: agribot sweep --seeds 10")
     sub.add_parser("train", help="train a model: agribot train {gesture,activity,tracking} ...")

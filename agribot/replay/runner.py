@@ -6,8 +6,12 @@ sampled from the aligned depth image or estimated from the skeleton (agribot.per
 -> deprojection and camera pitch into the robot frame (seed 000 Eq 12-14) -> the person
 tracker -> gesture and activity recognisers (neural only: a recording has no truth for the
 oracle) -> the command gate -> one blackboard snapshot -> the behaviour tree -> follow
-controller or path tracker -> safety governor. The (v, w) the governor passes is logged;
-nothing moves, so the robot's pose stays at the origin (heading 0).
+controller or path tracker -> safety governor. The (v, w) the governor passes is logged.
+
+The camera moves with the robot where the source knows the robot's pose (``Frame.pose``, from
+odometry: a ROS 2 bag with ``/odom``, a live robot): people are tracked in that world (odometry)
+frame, so a robot driving and turning does not make a standing person seem to move. Without a
+pose the robot stays at the origin (heading 0): a static camera.
 
 This is the wiring of :class:`agribot.runtime.MissionRunner` without the simulator, the
 localiser and the recorder's ground-truth figures; the stages are the same objects.
@@ -46,6 +50,7 @@ from agribot.sources.base import Frame, FrameSource, Intrinsics
 from agribot.wiring import (
     drive,
     follow_lock_owner,
+    heading_aligned,
     identity_evidence,
     observation,
     people_in_view,
@@ -122,6 +127,7 @@ class TickResult:
     people: list[PersonView]
     commands: list[CommandEvent]
     times: dict[str, float]
+    interventions: tuple[str, ...] = ()  # the safety governor's rules that changed the command
 
 
 @dataclass
@@ -144,13 +150,16 @@ class ReplayRunner:
     """Runs ``mission``'s stack on frames from ``source`` with people from ``backend``.
 
     ``body_height`` [m] is assumed by the depth estimate on sources without depth.
+    ``camera_offset`` (x forward, y left) [m] is where the camera sits from the robot's centre
+    (the mission's camera block gives its height and pitch).
     ``gesture``/``activity`` override the mission's (neural) recognisers, as in
     :class:`agribot.runtime.MissionRunner`.
     """
 
     def __init__(self, mission: Mission, source: FrameSource, backend: PoseBackend,
                  body_height: float = ASSUMED_BODY_HEIGHT, gesture: Recogniser | None = None,
-                 activity: Recogniser | None = None) -> None:  # fmt: skip
+                 activity: Recogniser | None = None,
+                 camera_offset: tuple[float, float] = (0.0, 0.0)) -> None:  # fmt: skip
         m = self.mission = check_recording_mission(mission)
         self.source, self.backend, self.body_height = source, backend, body_height
         self.dt = m.tick
@@ -191,6 +200,8 @@ class ReplayRunner:
         self._safety: tuple[str, ...] = ()
         self._next_t = 0.0
         self._last_t: float | None = None
+        self._pose = STATIC_POSE  # the robot's pose at the frame being processed (odometry frame)
+        self.camera_offset = (float(camera_offset[0]), float(camera_offset[1]))
 
     # ------------------------------------------------------------------ geometry
     def camera_for(self, frame: Frame) -> Camera:
@@ -221,7 +232,7 @@ class ReplayRunner:
         cam = self._camera
         if cam is None:
             return False
-        x, y = world_to_robot(xy, STATIC_POSE)
+        x, y = world_to_robot(xy, self._pose) - self.camera_offset
         return cam.min_range + 0.5 < x < cam.max_range and abs(math.atan2(y, x)) < math.atan2(cam.size[0] / 2, cam.fx)
 
     # ------------------------------------------------------------------ one tick
@@ -229,8 +240,13 @@ class ReplayRunner:
         """Whether the stack ticks on this frame (the first frame at or after each tick time)."""
         return frame.t + 1e-6 >= self._next_t
 
-    def tick(self, frame: Frame, source_s: float = 0.0) -> TickResult:
-        """Run the stack once on ``frame``; ``source_s`` [s] is the time spent reading it."""
+    def tick(self, frame: Frame, source_s: float = 0.0, operator_reset: bool = False,
+             detections: list[PoseDetection] | None = None) -> TickResult:  # fmt: skip
+        """Run the stack once on ``frame``; ``source_s`` [s] is the time spent reading it.
+
+        ``operator_reset``: the operator's deliberate reset of a latched emergency stop arrived
+        (a live robot's reset topic). ``detections``: the people already found on ``frame``
+        (a live runner's pose worker); None runs the pose backend here."""
         times = {"source": source_s}
         t_clock = time.perf_counter()
 
@@ -244,23 +260,25 @@ class ReplayRunner:
         dt = self.dt if self._last_t is None else max(t - self._last_t, 1e-3)
         self._last_t = t
         self._next_t = max(self._next_t + self.dt, t + 0.5 * self.dt)
-        detections = self.backend.estimate(frame.color)
+        pose = self._pose = STATIC_POSE if frame.pose is None else PoseEstimate(*frame.pose, 0.0)
+        if detections is None:
+            detections = self.backend.estimate(frame.color)
         lap("pose")
         views = self._perceive(frame, detections)
         lap("perception")
         commands = self._recognise(t, views)
         lap("recognisers")
-        people = people_in_view(self.tracker, STATIC_POSE, t)
-        nearby = remembered_people(self.tracker, STATIC_POSE, t, people)  # a recording has no safety ring
+        people = people_in_view(self.tracker, pose, t)
+        nearby = remembered_people(self.tracker, pose, t, people)  # a recording has no safety ring
         locked_before = self.reader.locked_id if self.reader.exists("locked_id") else None
         doubt, owners = identity_evidence(self.identity, self.tracker, t, locked_before,
                                           self.mission.authority.identity_check)  # fmt: skip
         snap = Snapshot(
-            t=t, pose=(0.0, 0.0, 0.0), commands=tuple(commands), people=tuple(people),
+            t=t, pose=(pose.x, pose.y, pose.heading), commands=tuple(commands), people=tuple(people),
             locked_activity=self._activity[0] if self._activity else None,
             known_tracks=frozenset(self.tracker.tracks),
             track_positions={tid: tuple(tr.position) for tid, tr in self.tracker.tracks.items()},
-            sites={}, target_site=None, operator_reset=False, perception_age=0.0, nearby=tuple(nearby),
+            sites={}, target_site=None, operator_reset=operator_reset, perception_age=0.0, nearby=tuple(nearby),
             identity_doubt=doubt, owner_tracks=owners,
             owner_last_seen=self.identity.owner_seen[1] if self.identity.owner_seen else None,
         )  # fmt: skip
@@ -271,7 +289,7 @@ class ReplayRunner:
         lap("tree")
         locked = self.reader.locked_id
         follow_lock_owner(self.identity, locked_before, locked, self.reader.decisions, t)
-        v, w = drive(goal, self.follow, self.path, STATIC_POSE, dt, [(p.x, p.y) for p in people])
+        v, w = drive(goal, self.follow, self.path, pose, dt, [(p.x, p.y) for p in people])
         v, w = self.smoother.smooth(v, w, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
@@ -282,14 +300,15 @@ class ReplayRunner:
 
         dist = None
         if locked is not None and locked in self.tracker.tracks:
-            dist = float(np.hypot(*world_to_robot(self.tracker.tracks[locked].position, STATIC_POSE)))
-        result = TickResult(t, frame, mode, float(safe.v), float(safe.w), locked, dist, views, commands, times)
+            dist = float(np.hypot(*world_to_robot(self.tracker.tracks[locked].position, pose)))
+        result = TickResult(t, frame, mode, float(safe.v), float(safe.w), locked, dist, views, commands, times,
+                            tuple(safe.interventions))  # fmt: skip
         self._record(result, self.reader.decisions, goal, safe.interventions)
         return result
 
     def _perceive(self, frame: Frame, detections: list[PoseDetection]) -> list[PersonView]:
         """Depth, robot-frame skeletons (Eq 12-14) and the tracker update; one view per detection."""
-        t, cam = frame.t, self.camera_for(frame)
+        t, cam, pose = frame.t, self.camera_for(frame), self._pose
         method = self.mission.perception.following_point
         obs: list[Observation] = []
         views: list[PersonView] = []
@@ -298,14 +317,16 @@ class ReplayRunner:
             kp = np.asarray(det.keypoints, float)
             depth, how = self._depth(det, frame, cam)
             skel = keypoints_to_robot(kp, depth, cam)
-            ob = observation(skel, method, STATIC_POSE, appearance=crop_appearance(frame.color, kp))
+            if self.camera_offset != (0.0, 0.0):
+                skel[:, :2] += self.camera_offset
+            ob = observation(skel, method, pose, appearance=crop_appearance(frame.color, kp))
             point = ob.point if ob is not None else None
             view = PersonView(kp, None, how, float(math.hypot(point[0], point[1])) if point is not None else None)
             views.append(view)
             if ob is not None:
                 obs.append(ob)
                 view_of.append(view)
-        for tid in self.tracker.update(t, obs, self._in_view, STATIC_POSE):
+        for tid in self.tracker.update(t, obs, self._in_view, pose):
             self.gesture.forget(tid)
             self.activity.forget(tid)
             self.gate.forget(tid)
@@ -325,7 +346,8 @@ class ReplayRunner:
         for tr in self.tracker.confirmed():
             if tr.last_seen != t:
                 continue
-            est = self.gesture.update(tr.id, t, tr.skeleton)
+            # world-parallel axes, as in the simulator's runner: the robot's turning is not her motion
+            est = self.gesture.update(tr.id, t, heading_aligned(tr.skeleton, self._pose.heading))
             ev = self.gate.update(tr.id, est, t)
             if ev is not None:
                 commands.append(ev)

@@ -85,7 +85,9 @@ class Frame:
 
     ``t`` [s] since the source's first frame; ``index`` counts frames read from the source
     (0-based); ``color`` (H, W, 3) uint8 BGR; ``depth`` (H, W) float32 [m] aligned to colour
-    or None; ``intrinsics`` of ``color`` (None: the source does not know them).
+    or None; ``intrinsics`` of ``color`` (None: the source does not know them); ``pose`` the
+    robot's (x [m], y [m], heading [rad]) in its odometry frame when the image was taken (None:
+    the source knows no robot motion; the camera is taken as static at the origin).
     """
 
     t: float
@@ -93,6 +95,7 @@ class Frame:
     color: np.ndarray
     depth: np.ndarray | None = None
     intrinsics: Intrinsics | None = None
+    pose: tuple[float, float, float] | None = None
 
 
 @runtime_checkable

@@ -5,7 +5,10 @@ Topics (configurable, RealSense ROS wrapper defaults):
 - colour: ``sensor_msgs/msg/Image`` (bgr8, rgb8, bgra8, rgba8, mono8) or
   ``sensor_msgs/msg/CompressedImage`` (JPEG/PNG);
 - depth aligned to colour: ``sensor_msgs/msg/Image`` 16UC1 / mono16 [mm] or 32FC1 [m];
-- ``sensor_msgs/msg/CameraInfo``: K gives fx, fy, cx, cy.
+- ``sensor_msgs/msg/CameraInfo``: K gives fx, fy, cx, cy;
+- ``nav_msgs/msg/Odometry`` (``/odom``, used when the bag has it): each frame carries the
+  robot's pose at its stamp (interpolated, :mod:`agribot.sources.odometry`), so the replay
+  tracks people in the odometry frame while the robot drives (a moving camera).
 
 Each colour image is paired with the depth image whose header stamp is nearest, within
 ``tolerance`` seconds; colour without a depth that close comes with ``depth=None``. Frame
@@ -23,10 +26,13 @@ import cv2
 import numpy as np
 
 from agribot.sources.base import Frame, Intrinsics, SourceError, check_frame_size
+from agribot.sources.odometry import OdometryTrack, planar_pose
 
 COLOR_TOPIC = "/camera/color/image_raw"
 DEPTH_TOPIC = "/camera/aligned_depth_to_color/image_raw"
 INFO_TOPIC = "/camera/color/camera_info"
+ODOM_TOPIC = "/odom"
+ODOM_TYPE = "nav_msgs/msg/Odometry"
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 PAIR_TOLERANCE = 0.02  # [s]: under half a frame at 30 fps
 
@@ -90,7 +96,8 @@ class RosBagSource:
     """
 
     def __init__(self, path: str | Path, color_topic: str | None = None, depth_topic: str | None = None,
-                 info_topic: str | None = None, tolerance: float = PAIR_TOLERANCE) -> None:  # fmt: skip
+                 info_topic: str | None = None, tolerance: float = PAIR_TOLERANCE,
+                 odom_topic: str | None = None) -> None:  # fmt: skip
         try:
             from rosbags.rosbag2 import Reader
             from rosbags.typesys import Stores, get_typestore
@@ -121,6 +128,11 @@ class RosBagSource:
         self._color = pick(color_topic, COLOR_TOPIC, "colour", True)
         self._depth = pick(depth_topic, DEPTH_TOPIC, "depth", False)
         self._info = pick(info_topic, INFO_TOPIC, "camera_info", False)
+        self._odom = pick(odom_topic, ODOM_TOPIC, "odometry", False)
+        if self._odom is not None and self._odom.msgtype != ODOM_TYPE:
+            self._reader.close()
+            raise SourceError(f"{p}: {self._odom.topic!r} is {self._odom.msgtype}, not {ODOM_TYPE}")
+        self.has_odometry = self._odom is not None
         self.has_depth = self._depth is not None
         self.tolerance = tolerance
         n = self._color.msgcount
@@ -163,7 +175,8 @@ class RosBagSource:
         return Intrinsics(float(k[0]), float(k[4]), float(k[2]), float(k[5]), int(msg.width), int(msg.height))
 
     def __iter__(self) -> Iterator[Frame]:
-        wanted = [c for c in (self._color, self._depth, self._info) if c is not None]
+        wanted = [c for c in (self._color, self._depth, self._info, self._odom) if c is not None]
+        odometry = OdometryTrack()
         pending: deque[tuple[int, np.ndarray]] = deque()
         depths: deque[tuple[int, np.ndarray]] = deque(maxlen=8)
         tol = round(self.tolerance * 1e9)
@@ -177,7 +190,9 @@ class RosBagSource:
                 raise SourceError(f"{self.name}: depth {depth.shape[::-1]} and colour {color.shape[1::-1]} sizes "
                                   f"differ: use the depth topic aligned to colour")  # fmt: skip
             t0 = state["t0"] = stamp if state["t0"] is None else state["t0"]
-            frame = Frame(t=(stamp - t0) * 1e-9, index=state["index"], color=color, depth=depth, intrinsics=intr)
+            at = odometry.at(stamp)
+            frame = Frame(t=(stamp - t0) * 1e-9, index=state["index"], color=color, depth=depth, intrinsics=intr,
+                          pose=None if at is None else at.as_tuple())  # fmt: skip
             state["index"] += 1
             return frame
 
@@ -185,6 +200,9 @@ class RosBagSource:
             msg = self._decode(conn, raw)
             if conn is self._info:
                 intr = self._camera_info(msg) or intr
+                continue
+            if conn is self._odom:
+                odometry.add(_stamp(msg), planar_pose(msg))
                 continue
             img = decode_image(msg, conn.msgtype, conn.topic)
             if conn is self._color:
