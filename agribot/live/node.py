@@ -137,6 +137,7 @@ class LiveNode:
         self._reset = threading.Event()
         self.failure: str | None = None
         self.stopping = False
+        self._stop_requested = threading.Event()
         self.step_started: float | None = None
         self.last: BrainStep | None = None
         self.perceived: Latest[Perceived] = Latest()
@@ -304,13 +305,13 @@ class LiveNode:
         self.pose.start()
         end = None if duration is None else self.clock() + duration
         try:
-            while end is None or self.clock() < end:
+            while (end is None or self.clock() < end) and not self._stop_requested.is_set():
                 if self.pose.error is not None:
                     raise RuntimeError(f"pose worker: {type(self.pose.error).__name__}: {self.pose.error}")
                 got = self.perceived.take(timeout=0.05)
                 if got is not None:
                     self._step(got.item)
-            self.stats.exit_reason = "duration"
+            self.stats.exit_reason = "stop requested" if self._stop_requested.is_set() else "duration"
         except StopRequested as exc:
             code, self.stats.exit_reason = 3, f"signal {exc}"
             self.events.write({"type": "failure", "wall_s": self._wall(), "error": f"interrupted by {exc}"})
@@ -324,6 +325,10 @@ class LiveNode:
             if restore is not None:
                 restore()
         return code
+
+    def request_stop(self) -> None:
+        """Ask :meth:`run` to end after the current step (from any thread); exit code 0."""
+        self._stop_requested.set()
 
     def shutdown(self) -> None:
         """Zero velocity, stop the threads, undeclare everything (the session stays open: its owner closes it)."""

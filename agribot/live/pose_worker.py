@@ -14,6 +14,7 @@ compute, so the watchdog thread keeps its period while a 100+ ms frame is in the
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -26,6 +27,9 @@ from agribot.live.messages import StampedImage, decode_image_bytes
 from agribot.pose.base import PoseBackend, PoseDetection
 from agribot.sources.base import Frame, Intrinsics
 from agribot.sources.odometry import PlanarPose
+
+#: How long a colour image waits for its aligned depth image [s] before going on without.
+DEPTH_WAIT = 0.05
 
 
 @dataclass(frozen=True)
@@ -55,7 +59,8 @@ class TickGate:
         """Whether an image at ``t`` [s] is due; a due image moves the next tick on."""
         if self._next is not None and t + 1e-6 < self._next:
             return False
-        self._next = t + 0.5 * self.dt if self._next is None else max(self._next + self.dt, t + 0.5 * self.dt)
+        last = t if self._next is None else self._next
+        self._next = max(last + self.dt, t + 0.5 * self.dt)
         return True
 
 
@@ -68,12 +73,14 @@ class DepthPairer:
         self._decoded: dict[int, StampedImage] = {}  # id(raw) -> decoded
         self._keep = keep
         self._lock = threading.Lock()
+        self.last_arrival = -math.inf  # [s, monotonic] of the newest depth message
 
     def add(self, raw: bytes) -> None:
         """Store one depth message's CDR bytes (from a Zenoh callback)."""
         with self._lock:
             self._raw.append(raw)
             del self._raw[: -self._keep]
+            self.last_arrival = time.monotonic()
 
     def nearest(self, stamp: int, shape: tuple[int, int]) -> np.ndarray | None:
         """The depth (H, W) float32 [m] nearest ``stamp`` [ns] within the tolerance and of ``shape``, or None."""
@@ -134,7 +141,7 @@ class PoseWorker(threading.Thread):
             self.skipped += 1
             return
         self.busy_since = time.monotonic()
-        depth = self.depth.nearest(image.stamp, image.array.shape[:2]) if self.depth is not None else None
+        depth = self._depth_for(image)
         at = self.pose_at(image.stamp)
         frame = Frame(t=t, index=self.processed, color=image.array, depth=depth, intrinsics=self.intrinsics(),
                       pose=None if at is None else at.as_tuple())  # fmt: skip
@@ -145,6 +152,21 @@ class PoseWorker(threading.Thread):
         self.processed += 1
         self.busy_since = None
         self.out.put(Perceived(frame, detections, arrived, pose_s, decode_s, image.stamp))
+
+    def _depth_for(self, image: StampedImage) -> np.ndarray | None:
+        """The aligned depth for ``image``, waiting up to ``DEPTH_WAIT`` [s] for it: colour and depth
+        travel as separate topics, so the depth of the same instant may land just after the colour.
+        Only a live depth stream (a message within the last second) is waited for."""
+        if self.depth is None:
+            return None
+        if time.monotonic() - self.depth.last_arrival > 1.0:
+            return self.depth.nearest(image.stamp, image.array.shape[:2])
+        give_up = time.monotonic() + DEPTH_WAIT
+        while True:
+            depth = self.depth.nearest(image.stamp, image.array.shape[:2])
+            if depth is not None or time.monotonic() >= give_up:
+                return depth
+            time.sleep(0.002)
 
     def stop(self) -> None:
         self._stop_event.set()
