@@ -145,3 +145,21 @@ def first_zero_after(robot: RobotPeer, t: float, timeout: float = 3.0) -> float 
 def register(keypoints: list[list[np.ndarray]]) -> None:
     """Make the fake pose backend return ``keypoints`` (per frame index)."""
     register_fake(keypoints)
+
+
+def two_worker_mission(duration: float = 16.0) -> Mission:
+    """Ana, 3.5 m ahead, waves (lock) and beckons (follow); Ben, beside her, shows a fist (pause)
+    and raises his hand (unlock) while she holds the lock: both must be ignored, he is not locked."""
+    return Mission.model_validate({
+        "name": "live_two", "seed": 5, "duration": duration,
+        "robot": {"pose": [0.0, 0.0, 0.0], "camera": {"pitch_deg": 10, "fx": 615.0, "fy": 615.0}},
+        "workers": [
+            {"id": "ana", "height": 1.62, "pose": [3.5, 0.5, 3.14159],
+             "script": [{"at": 1.0, "gesture": "left_hand_wave"}, {"stand": 0.5},
+                        {"gesture": "left_hand_come"}, {"stand": 20}]},
+            {"id": "ben", "height": 1.80, "pose": [4.2, -1.3, 3.14159],
+             "script": [{"at": 3.5, "gesture": "left_fist"}, {"stand": 1.0},
+                        {"gesture": "left_hand_raise"}, {"stand": 20}]},
+        ],
+        "perception": {"pixel_sigma": 0.0, "depth_sigma": 0.0, "joint_dropout": 0.0},
+    })  # fmt: skip

@@ -26,8 +26,9 @@ from live_helpers import (
     register,
     session,
     start_node,
+    two_worker_mission,
 )
-from replay_fakes import simulated_people, wave_mission
+from replay_fakes import simulated_people
 
 from agribot.live.robot_peer import RobotPeer
 
@@ -38,8 +39,8 @@ LIMIT = TEST_STALE + 0.1  # [s] the issue's bound: zero velocity within 0.1 s af
 
 @pytest.fixture(scope="module")
 def wave() -> tuple[list, list]:
-    """A worker 3.5 m ahead waves (lock), beckons (follow), then stands: 14 s of frames."""
-    return simulated_people(wave_mission(duration=14.0))
+    """Ana locks and has the robot follow; Ben beside her gestures too: 16 s of frames."""
+    return simulated_people(two_worker_mission())
 
 
 def _events(out: Path) -> list[dict[str, Any]]:
@@ -57,7 +58,7 @@ def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) 
     found: dict[str, Any] = {"out": out}
     with session(listen=ep) as robot_s, session(connect=ep) as stack_s:
         robot = RobotPeer(robot_s, live_config())
-        running = start_node(stack_s, wave_mission(duration=14.0), live_config(), out)
+        running = start_node(stack_s, two_worker_mission(), live_config(), out)
         script = Script(keypoints, depths)
         found["followed"] = play_until(robot, script, moving(robot), timeout=25.0)
         found["states"] = [s for _, s in robot.states]
@@ -74,7 +75,9 @@ def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) 
         found["camera_zero"] = first_zero_after(robot, last)
         found["camera_state"] = robot.last_state()
         found["diagnostics"] = list(robot.diagnostics)
-        found["moving_before_exit"] = play_until(robot, script, moving(robot), timeout=5.0)
+        found["moving_again"] = play_until(robot, script, moving(robot), timeout=5.0)
+        play_until(robot, script, lambda: script.index >= 95, timeout=5.0)  # Ben's gestures, up to 9.5 s
+        found["moving_before_exit"] = moving(robot)()
         t_exit = time.monotonic()
         found["code"] = running.stop()
         time.sleep(0.3)
@@ -96,6 +99,17 @@ def test_the_stack_answers_a_wave_and_a_beckon_with_cmd_vel(followed: dict[str, 
     ticks = [e for e in events if e["type"] == "tick"]
     seen = [p["depth"] for e in ticks for p in e["people"]]
     assert seen and seen.count("measured") >= 0.9 * len(seen)  # the aligned depth images were used
+
+
+def test_a_gesture_of_someone_not_locked_is_never_obeyed(followed: dict[str, Any]) -> None:
+    events = followed["events"]
+    lock = next(e for e in events if e["type"] == "command_accepted" and e["command"] == "lock")
+    accepted = [e for e in events if e["type"] == "command_accepted"]
+    assert all(e["track"] == lock["track"] for e in accepted)
+    ignored = [e for e in events if e["type"] == "command_ignored" and e["track"] != lock["track"]]
+    assert {e["command"] for e in ignored} & {"pause", "unlock"}, "Ben's gestures were not even recognised"
+    follows = [e for e in events if e["type"] == "mode_change"]
+    assert follows[-1]["to"] == "follow"
 
 
 def test_odometry_stopping_stops_the_robot_within_the_limit(followed: dict[str, Any]) -> None:
