@@ -86,6 +86,14 @@ class Running:
     thread: threading.Thread
     result: dict[str, Any] = field(default_factory=dict)
 
+    def __enter__(self) -> Running:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.thread.is_alive():  # a failed test: stop the node before its session closes
+            self.node.request_stop()
+            self.thread.join(10.0)
+
     def stop(self, timeout: float = 10.0) -> int:
         self.node.request_stop()
         self.thread.join(timeout)

@@ -3,12 +3,15 @@ frames of a simulated worker (the fake pose backend reads the frame index from t
 returns her keypoints) with aligned depth and odometry; the real stack -- tracker, neural
 gesture and activity recognisers, gate, tree, controllers, governor -- answers on cmd_vel.
 
-Timings: the tests' stale limit is 0.3 s; the issue allows 0.1 s beyond it for the zero to go
-out. Every check waits generously for what it expects, and no latency is asserted.
+Each fault is injected while the robot is being driven forward, so a zero that follows it is
+the watchdog's doing, not the stack idling. Timings: the tests' stale limit is 0.3 s; the issue
+allows 0.1 s beyond it for the zero to go out. Every check waits generously for what it expects,
+and no latency is asserted.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -30,7 +33,11 @@ from live_helpers import (
 )
 from replay_fakes import simulated_people
 
+from agribot.live.brain import BrainStep, ReplayBrain
 from agribot.live.robot_peer import RobotPeer
+from agribot.live.session import SessionOptions, open_session
+from agribot.pose.base import PoseDetection
+from agribot.sources.base import Frame
 
 pytest.importorskip("zenoh")
 
@@ -47,45 +54,103 @@ def _events(out: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines()]
 
 
+class FaultyBrain:
+    """The real stack, raising on the first step after ``armed`` is set (a bug in a tick)."""
+
+    def __init__(self, brain: ReplayBrain) -> None:
+        self.brain, self.armed = brain, False
+
+    def step(self, frame: Frame, detections: list[PoseDetection], operator_reset: bool) -> BrainStep:
+        if self.armed:
+            raise RuntimeError("injected fault in the tick")
+        return self.brain.step(frame, detections, operator_reset)
+
+
 @pytest.fixture(scope="module")
 def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
-    """One run: lock, follow (the robot is driven forward), odometry stops and comes back, the camera
-    stops and comes back, then the node is stopped while the robot is moving."""
+    """One run, each fault injected while the robot is driven forward: lock and follow; odometry
+    stops and comes back; the camera stops and comes back; Ben gestures; the robot's peer is lost
+    (an observer peer on the stack's other endpoint watches cmd_vel) and restarts on the same
+    endpoint; the stack answers again; then a tick raises.
+
+    Topology: the robot listens (as zenoh-bridge-ros2dds on a robot does), the stack connects to
+    it and listens for the observer."""
     keypoints, depths = wave
     register(keypoints)
     out = tmp_path_factory.mktemp("live")
-    ep = free_endpoint()
+    robot_ep, watch_ep = free_endpoint(), free_endpoint()
+    cfg = live_config()
     found: dict[str, Any] = {"out": out}
-    with session(listen=ep) as robot_s, session(connect=ep) as stack_s:
-        robot = RobotPeer(robot_s, live_config())
-        running = start_node(stack_s, two_worker_mission(), live_config(), out)
-        script = Script(keypoints, depths)
-        found["followed"] = play_until(robot, script, moving(robot), timeout=25.0)
-        found["states"] = [s for _, s in robot.states]
-        # odometry stops, the camera goes on
-        last = time.monotonic()
-        play_until(robot, script, lambda: False, timeout=0.8, odom=False)
-        found["odom_zero"] = first_zero_after(robot, last)
-        found["odom_state"] = robot.last_state()
-        found["resumed"] = play_until(robot, script, moving(robot), timeout=5.0)
-        # the camera stops, odometry goes on
-        last = time.monotonic()
-        script.publish(robot)  # one last full frame
-        play_until(robot, script, lambda: False, timeout=0.8, camera=False)
-        found["camera_zero"] = first_zero_after(robot, last)
-        found["camera_state"] = robot.last_state()
-        found["diagnostics"] = list(robot.diagnostics)
-        found["moving_again"] = play_until(robot, script, moving(robot), timeout=5.0)
-        play_until(robot, script, lambda: script.index >= 95, timeout=5.0)  # Ben's gestures, up to 9.5 s
-        found["moving_before_exit"] = moving(robot)()
-        t_exit = time.monotonic()
-        found["code"] = running.stop()
-        time.sleep(0.3)
-        found["after_exit"] = robot.commands_since(t_exit)
-        found["summary"] = running.node.summary()
-        robot.close()
+    faulty: list[FaultyBrain] = []
+
+    def wrap(brain: ReplayBrain) -> FaultyBrain:
+        faulty.append(FaultyBrain(brain))
+        return faulty[0]
+
+    with session(listen=robot_ep) as robot_s, stack_session(robot_ep, watch_ep) as stack_s, \
+            session(connect=watch_ep) as watch_s:  # fmt: skip
+        watcher = RobotPeer(watch_s, cfg)
+        robot = RobotPeer(robot_s, cfg)
+        with start_node(stack_s, two_worker_mission(), cfg, out, wrap) as running:
+            script = Script(keypoints, depths)
+            found["followed"] = play_until(robot, script, moving(robot), timeout=25.0)
+            found["states"] = [s for _, s in robot.states]
+            # odometry stops, the camera goes on
+            last = time.monotonic()
+            play_until(robot, script, lambda: False, timeout=0.8, odom=False)
+            found["odom_zero"] = first_zero_after(robot, last)
+            found["odom_state"] = robot.last_state()
+            found["resumed"] = play_until(robot, script, moving(robot), timeout=5.0)
+            # the camera stops, odometry goes on
+            last = time.monotonic()
+            script.publish(robot)  # one last full frame
+            play_until(robot, script, lambda: False, timeout=0.8, camera=False)
+            found["camera_zero"] = first_zero_after(robot, last)
+            found["camera_state"] = robot.last_state()
+            found["diagnostics"] = list(robot.diagnostics)
+            found["moving_again"] = play_until(robot, script, moving(robot), timeout=5.0)
+            play_until(robot, script, lambda: script.index >= 95, timeout=5.0)  # Ben's gestures, up to 9.5 s
+            # the robot's peer is lost while the robot is driven
+            found["moving_before_loss"] = play_until(robot, script, moving(robot), timeout=5.0)
+            robot.close()
+            last = time.monotonic()
+            robot_s.close()
+            found["loss_zero"] = first_zero_after(watcher, last)
+            found["loss_faults"] = wait_for(lambda: "camera stale" in (watcher.last_state() or {}).get("faults", ()))
+            # ... and comes back on the same endpoint: the stack reconnects by itself
+            with session(listen=robot_ep) as robot_s2:
+                robot2 = RobotPeer(robot_s2, cfg)
+                steps = running.node.stats.steps
+                found["answered"] = play_until(robot2, script, lambda: running.node.stats.steps > steps + 5
+                                               and bool(robot2.states), timeout=15.0)  # fmt: skip
+                found["moving_after_reconnect"] = play_until(robot2, script, moving(robot2), timeout=10.0)
+                # a tick raises
+                faulty[0].armed = True
+                armed = time.monotonic()
+                found["ended"] = play_until(robot2, script, lambda: not running.thread.is_alive(), timeout=10.0)
+                time.sleep(0.2)
+                found["after_fault"] = robot2.commands_since(armed)
+                found["code"] = running.result.get("code")
+                robot2.close()
+            found["summary"] = running.node.summary()
+        watcher.close()
     found["events"] = _events(out)
     return found
+
+
+def wait_for(condition: Any, timeout: float = 2.0) -> bool:
+    """Poll ``condition()`` until true or ``timeout`` [s]."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def stack_session(robot_ep: str, watch_ep: str) -> Any:
+    """The stack's session: connects to the robot, listens for an observer."""
+    return contextlib.closing(open_session(SessionOptions(connect=(robot_ep,), listen=(watch_ep,))))
 
 
 def test_the_stack_answers_a_wave_and_a_beckon_with_cmd_vel(followed: dict[str, Any]) -> None:
@@ -128,10 +193,20 @@ def test_camera_stopping_stops_the_robot_within_the_limit(followed: dict[str, An
     assert stale and stale[0].status[0].level == 2  # ERROR
 
 
-def test_stopping_the_node_sends_zero_last(followed: dict[str, Any]) -> None:
-    assert followed["moving_before_exit"] and followed["code"] == 0
-    after = followed["after_exit"]
+def test_losing_the_robots_peer_stops_the_robot_and_the_stack_reconnects(followed: dict[str, Any]) -> None:
+    assert followed["moving_before_loss"]
+    assert followed["loss_zero"] is not None and followed["loss_zero"] <= LIMIT
+    assert followed["loss_faults"], "the state never said the camera was stale"
+    assert followed["answered"], "no answer after the robot's peer came back"
+    assert followed["moving_after_reconnect"]
+
+
+def test_an_exception_in_a_tick_stops_the_robot_and_ends_the_run_with_3(followed: dict[str, Any]) -> None:
+    assert followed["ended"] and followed["code"] == 3
+    after = followed["after_fault"]
     assert after and (after[-1].v, after[-1].w) == (0.0, 0.0)
+    failures = [e for e in followed["events"] if e["type"] == "failure"]
+    assert failures and "injected fault" in failures[0]["error"]
     assert followed["events"][-1]["type"] == "stop"
     s = followed["summary"]
     assert s["steps"] > 50 and s["latency_excluding_pose"]["n"] == s["steps"]

@@ -19,6 +19,7 @@ from agribot.mission import Mission
 from agribot.pose.base import PoseBackend, PoseDetection
 from agribot.replay.runner import ReplayRunner
 from agribot.sources.base import Frame
+from behaviours.types import Mode
 
 
 @dataclass(frozen=True)
@@ -26,7 +27,7 @@ class BrainStep:
     """One step's outcome: the governed ``v`` [m/s], ``w`` [rad/s] in base_link; the mode; the
     locked track; this step's events (``mode_change``, ``command_accepted``/``command_ignored``,
     ``safety``, ``tick``: the recording runner's event records); the governor's active rules;
-    how many people are tracked in view."""
+    how many people are tracked in view; ``estop`` whether the emergency stop is latched in the stack."""
 
     v: float
     w: float
@@ -35,6 +36,7 @@ class BrainStep:
     events: list[dict[str, Any]] = field(default_factory=list)
     interventions: tuple[str, ...] = ()
     people: int = 0
+    estop: bool = False
 
 
 class RobotBrain(Protocol):
@@ -91,4 +93,4 @@ class ReplayBrain:
         for series in (log.t, log.mode, log.v, log.w, log.distance, log.estimated, *log.times.values()):
             series.clear()
         tracked = sum(1 for p in r.people if p.track is not None)
-        return BrainStep(r.v, r.w, r.mode.value, r.locked, events, r.interventions, tracked)
+        return BrainStep(r.v, r.w, r.mode.value, r.locked, events, r.interventions, tracked, r.mode is Mode.ESTOP)

@@ -66,10 +66,11 @@ def pose_options(args: argparse.Namespace) -> dict[str, Any]:
 def load_robot(path: str | None) -> tuple[Any, LiveConfig]:
     """(the stack's Mission, the LiveConfig) from a robot YAML, or the defaults; the camera block's
     height and pitch follow ``live.camera`` (the mounting)."""
-    from agribot.mission import Mission
+    from agribot.mission import MAX_DURATION, Mission
 
     data, live = split_robot_yaml(path) if path else ({}, LiveConfig())
     data.setdefault("name", "live")
+    data.setdefault("duration", MAX_DURATION)  # a mission's simulated time means nothing live (--duration is wall time)
     robot = dict(data.get("robot") or {})
     camera = dict(robot.get("camera") or {})
     camera.update(height=live.camera.height, pitch_deg=live.camera.pitch_deg)

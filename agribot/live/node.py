@@ -221,7 +221,7 @@ class LiveNode:
             faults.append("tick overrun")
         if self.pose.error is not None and self.failure is None:
             faults.append(f"failure: pose worker: {self.pose.error}")
-        if self.latch is not None and self.latch.latched and (self.last is None or self.last.mode != "estop"):
+        if self.latch is not None and self.latch.latched and (self.last is None or not self.last.estop):
             faults.append("estop latched: operator reset needed")
         return tuple(faults)
 
@@ -281,7 +281,7 @@ class LiveNode:
         self.step_started = None
         self.stats.step.append(time.perf_counter() - t0)
         self.last = step
-        if step.mode == "estop" and self.latch is not None:
+        if step.estop and self.latch is not None:
             self.latch.engage("the stack entered the emergency stop")
         self.output.command(step.v, step.w)
         done = self.clock()

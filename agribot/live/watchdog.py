@@ -38,6 +38,8 @@ class OutputStats:
     last_zero: float | None = None
     last_sent: tuple[float, float] = (0.0, 0.0)
     first_zero_after: dict[str, float] = field(default_factory=dict)  # fault -> monotonic time of its first zero
+    send_errors: int = 0  # zeros the transport refused (a closed session)
+    last_error: str | None = None
 
 
 class CommandOutput:
@@ -91,7 +93,11 @@ class CommandOutput:
                 self.closed = True
 
     def _zero_locked(self) -> float:
-        self._send(0.0, 0.0)
+        try:
+            self._send(0.0, 0.0)
+        except Exception as exc:  # a transport that is gone: keep trying every period, never die
+            self.stats.send_errors += 1
+            self.stats.last_error = f"{type(exc).__name__}: {exc}"
         now = time.monotonic()
         self.stats.zeros += 1
         self.stats.last_zero = now
