@@ -177,6 +177,7 @@ class RosBagSource:
     def __iter__(self) -> Iterator[Frame]:
         wanted = [c for c in (self._color, self._depth, self._info, self._odom) if c is not None]
         odometry = OdometryTrack()
+        odom_newest = -1  # [ns] stamp of the newest odometry read
         pending: deque[tuple[int, np.ndarray]] = deque()
         depths: deque[tuple[int, np.ndarray]] = deque(maxlen=8)
         tol = round(self.tolerance * 1e9)
@@ -203,17 +204,23 @@ class RosBagSource:
                 continue
             if conn is self._odom:
                 odometry.add(_stamp(msg), planar_pose(msg))
-                continue
-            img = decode_image(msg, conn.msgtype, conn.topic)
-            if conn is self._color:
-                pending.append((_stamp(msg), img))
+                odom_newest = _stamp(msg)
             else:
-                depths.append((_stamp(msg), img))
+                img = decode_image(msg, conn.msgtype, conn.topic)
+                if conn is self._color:
+                    pending.append((_stamp(msg), img))
+                else:
+                    depths.append((_stamp(msg), img))
             # A colour frame is complete once a depth at least `tolerance` newer has arrived
-            # (no closer one can follow), or at once when the bag has no depth.
+            # (no closer one can follow), or at once when the bag has no depth; and, with
+            # odometry, once an odometry message at or after its stamp has (to interpolate).
             newest = depths[-1][0] if depths else None
-            while pending and (self._depth is None or (newest is not None and newest > pending[0][0] + tol)
-                               or len(pending) > 30):  # fmt: skip
+            while pending:
+                first = pending[0][0]
+                depth_done = self._depth is None or (newest is not None and newest > first + tol)
+                odom_done = self._odom is None or odom_newest >= first
+                if not (depth_done and odom_done) and len(pending) <= 30:
+                    break
                 yield emit(*pending.popleft())
         while pending:
             yield emit(*pending.popleft())
