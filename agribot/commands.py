@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from agribot.core.contracts import CommandEvent
 from agribot.mission import CommandGate
 from agribot.recognisers.base import Estimate
-from behaviours.types import CommandEvent
 
 
 @dataclass

@@ -1,166 +1,22 @@
-"""The glue both tick loops share: the simulator's (agribot.runtime) and a recording's (agribot.replay).
+"""Re-export of the stack's glue, now :mod:`agribot.stack.glue` (kept for existing imports)."""
 
-Each function is one step of design.md's data flow between two stages: a robot-frame skeleton
-to a tracker observation, the tracks to the people the tree sees and the safety governor keeps
-clear of, and the tree's goal to a (v, ω) command.
-"""
+from agribot.stack.glue import (
+    ANCHOR_CONFIDENCE,
+    REID_SLACK,
+    REID_SPEED,
+    RING_MERGE,
+    SAFETY_MEMORY,
+    SEEN_RECENTLY,
+    drive,
+    follow_lock_owner,
+    heading_aligned,
+    identity_evidence,
+    observation,
+    people_in_view,
+    person_gaps,
+    remembered_people,
+)
 
-from __future__ import annotations
-
-import math
-
-import numpy as np
-
-from agribot.control.follow import FollowController
-from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap
-from agribot.navigation.localisation import PoseEstimate
-from agribot.perception.geometry import following_point
-from agribot.perception.identity import IdentityGuard
-from agribot.perception.tracking import Observation, PersonTracker, robot_to_world, world_to_robot
-from agribot.sim.activities import NEAR_ACTIVITIES
-from behaviours.types import Decision, Goal, Mode, Person
-
-SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
-ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
-SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they were last seen
-RING_MERGE = 0.5  # [m] a safety-ring return this close to a known person is that person
-
-
-def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int = -1,
-                appearance: np.ndarray | None = None) -> Observation | None:  # fmt: skip
-    """A tracker observation from a robot-frame skeleton (17, 4), or None with nothing to go on.
-
-    The following point (seed 000 Eq 14, ``method``) is what the robot drives to; association
-    uses the same point from clearly seen joints only (a hidden joint comes back at the leaf's
-    depth), else the point, else the mean of the visible joints (then there is nothing to drive to).
-    ``person`` is the simulator's ground-truth index (-1 on a recording); ``appearance`` the
-    detection's clothing descriptor (6,) for the identity guard, if any.
-    """
-    point = following_point(skel, method)
-    sure = following_point(skel, method, ANCHOR_CONFIDENCE)
-    if sure is not None:
-        anchor = sure[:2]
-    elif point is not None:
-        anchor = point[:2]
-    else:
-        vis = skel[skel[:, 3] >= 0.3, :2]
-        if len(vis) == 0:
-            return None
-        anchor = vis.mean(axis=0)
-    return Observation(skel, point, robot_to_world(anchor, pose), person, appearance)
-
-
-def heading_aligned(skel: np.ndarray, heading: float) -> np.ndarray:
-    """A robot-frame skeleton (17, 4) [m] rotated about z by the robot's ``heading`` [rad]:
-    robot-centred, axes parallel to the world's, so a robot turning in place does not make a
-    standing person seem to sweep across the view (at 5 m, turning at 0.5 rad/s looks like
-    walking at 2.5 m/s to the gesture features' body speed). Every gesture feature is
-    unchanged by one constant rotation about z, so a robot that does not turn sees exactly
-    what it saw before; translation is not removed (the camera's own motion along the line
-    of sight still shows as the person's)."""
-    out = skel.copy()
-    out[:, :2] = robot_to_world(skel, PoseEstimate(0.0, 0.0, heading, 0.0))  # rotation only
-    return out
-
-
-def people_in_view(tracker: PersonTracker, pose: PoseEstimate, t: float) -> list[Person]:
-    """Confirmed tracks seen within ``SEEN_RECENTLY`` as the tree sees them: robot-frame x, y [m],
-    whether the track is good enough to follow, and the radial speed [m/s] (+: moving away)."""
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    people = []
-    for tr in tracker.confirmed():
-        if t - tr.last_seen <= SEEN_RECENTLY:
-            x, y = world_to_robot(tr.position, pose)
-            vx, vy = tr.velocity
-            radial = ((c * vx + s * vy) * x + (-s * vx + c * vy) * y) / max(math.hypot(x, y), 1e-6)
-            people.append(Person(tr.id, float(x), float(y), tracker.target_ok(tr.id, t), float(radial)))
-    return people
-
-
-def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, people: list[Person],
-                      ring: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:  # fmt: skip
-    """People the robot knows of but does not see now, robot frame (x, y) [m]: tracks lost within
-    ``SAFETY_MEMORY`` where they were last tracked (a camera-only robot must not forget someone who
-    stepped out of view), then safety-ring returns (360°) not within ``RING_MERGE`` of anyone known."""
-    seen = {p.track_id for p in people}
-    nearby: list[tuple[float, float]] = []
-    for tr in tracker.confirmed():
-        if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
-            x, y = world_to_robot(tr.position, pose)
-            nearby.append((float(x), float(y)))
-    known = [(p.x, p.y) for p in people] + nearby
-    for x, y in ring:
-        if all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
-            nearby.append((x, y))
-            known.append((x, y))
-    return nearby
-
-
-def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: Mode, locked: int | None,
-                activity: str | None) -> list[PersonGap]:  # fmt: skip
-    """Everyone the safety governor keeps clear of; the followed worker is marked (and, while she
-    loads a crate, allowed the loading approach of seed 000 Eq 15)."""
-    following = mode is Mode.FOLLOW
-    near = following and activity in NEAR_ACTIVITIES
-    gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                      followed=following and p.track_id == locked) for p in people]  # fmt: skip
-    gaps += [PersonGap(x, y) for x, y in nearby]
-    return gaps
-
-
-def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEstimate, dt: float,
-          people: list[tuple[float, float]]) -> tuple[float, float]:  # fmt: skip
-    """The (v [m/s], ω [rad/s]) the tree's goal asks for: follow (Eq 15-17), a path, a velocity, or stop."""
-    if goal.kind == "follow" and goal.target is not None and goal.d_goal is not None:
-        v, w, _ = follow.command(goal.target[0], goal.target[1], goal.d_goal, dt, goal.radial_speed, goal.may_reverse)
-        return v, w
-    follow.reset()
-    if goal.kind == "navigate" and goal.path is not None:
-        v, w, _ = path.command(goal.path, pose, people)
-        return v, w
-    if goal.kind == "velocity":
-        return goal.v, goal.w
-    return 0.0, 0.0
-
-
-REID_SPEED = 1.5  # [m/s] a lost worker can have walked at most this fast ...
-REID_SLACK = 1.5  # [m] ... plus this, from where she was last tracked (motion gating of re-identification)
-
-
-def identity_evidence(guard: IdentityGuard, tracker: PersonTracker, t: float, locked: int | None,
-                      check: bool = True) -> tuple[str | None, frozenset[int]]:  # fmt: skip
-    """Feed this tick's appearance descriptors to ``guard``; return why the ``locked`` track may no
-    longer be the worker who locked (None: no doubt, or ``check`` off) and the *other* tracks in
-    view that look like the lock owner and are where she could have walked since she was last
-    tracked (re-identification: the lock follows her to a new track; after a lost lock she may
-    lock again whatever the takeover rules)."""
-    seen = [tr for tr in tracker.tracks.values() if tr.last_seen == t]
-    for tr in seen:
-        guard.observe(tr.id, t, tr.appearance)
-    owner = tracker.tracks.get(locked) if locked is not None else None
-    if owner is not None and owner.last_seen == t:
-        guard.owner_seen = (t, (float(owner.position[0]), float(owner.position[1])))
-    doubt = guard.doubt(locked, t) if check and locked is not None else None
-    owners: frozenset[int] = frozenset()
-    if guard.reference is not None and (owner is None or t - owner.last_seen > SEEN_RECENTLY):
-        def reachable(xy: np.ndarray) -> bool:
-            if guard.owner_seen is None:
-                return True
-            t0, (x0, y0) = guard.owner_seen
-            return math.hypot(xy[0] - x0, xy[1] - y0) <= REID_SPEED * (t - t0) + REID_SLACK
-
-        owners = frozenset(tr.id for tr in seen if tr.id != locked and tr.hits >= tracker.config.confirm_hits
-                           and reachable(tr.position) and guard.looks_like_owner(tr.id, t))  # fmt: skip
-    return doubt, owners
-
-
-def follow_lock_owner(guard: IdentityGuard, before: int | None, after: int | None,
-                      decisions: list[Decision], t: float) -> None:  # fmt: skip
-    """After the tree's tick: a new lock enrols its track's appearance as the reference; an
-    unlock by the worker herself or an operator reset forgets the owner (a worker who was
-    *lost* is remembered, so she can lock again)."""
-    if after is not None and after != before:
-        guard.enrol(after, t)
-    elif after is None and any(d.accepted and d.command in ("unlock", "reset") for d in decisions):
-        guard.release()
+__all__ = ["ANCHOR_CONFIDENCE", "REID_SLACK", "REID_SPEED", "RING_MERGE", "SAFETY_MEMORY", "SEEN_RECENTLY", "drive",
+           "follow_lock_owner", "heading_aligned", "identity_evidence", "observation", "people_in_view",
+           "person_gaps", "remembered_people"]

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot.control.safety import outline_distance
+from agribot.core.contracts import Snapshot
+from agribot.core.world import outline_points
 from agribot.mission import Safety
-from agribot.sim.robot import outline_points
-from behaviours.types import Snapshot
 
 SWEEP_STEP = math.radians(5)  # [rad] between the checked outline poses of a turn
 

@@ -17,13 +17,13 @@ import py_trees
 from py_trees.common import Access, Status
 
 from agribot.control.follow import follow_distance_goal
+from agribot.core.contracts import Decision, Goal, Snapshot
+from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
 from agribot.mission import Authority, Following, Navigation, Safety
 from agribot.navigation.route import RouteConfig, RouteKeeper
-from agribot.sim.activities import NEAR_ACTIVITIES
 from behaviours import keys
 from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
 from behaviours.transitions import next_mode
-from behaviours.types import Decision, Goal, Mode, Snapshot
 
 #: ``planner(start_xy, goal_xy, avoid=people_xy) -> path (N, 2) | None`` (world [m]); a planner
 #: may set ``last_failure`` (str) to say why it found nothing (agribot.navigation.planner).

@@ -9,7 +9,7 @@ gesture leaves it; only the operator's deliberate reset (README) does.
 
 from __future__ import annotations
 
-from behaviours.types import Mode
+from agribot.core.vocabulary import Mode
 
 _ACTIVE = (Mode.LOCKED, Mode.FOLLOW, Mode.PAUSE, Mode.NAVIGATE, Mode.RETURN)
 

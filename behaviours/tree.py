@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import py_trees
 
+from agribot.core.vocabulary import Mode
 from behaviours import keys
 from behaviours.modes import (
     EmergencyRetreat,
@@ -20,7 +21,6 @@ from behaviours.modes import (
     NavigateTo,
     TreeConfig,
 )
-from behaviours.types import Mode
 
 
 def _mode(mode: Mode, action: py_trees.behaviour.Behaviour, namespace: str) -> py_trees.behaviour.Behaviour:

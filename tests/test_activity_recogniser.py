@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import torch
 
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.mission import RecogniserChoice
 from agribot.recognisers.activity import DEFAULT_WEIGHTS, NeuralActivityRecogniser
 from agribot.recognisers.base import RecogniserContext, build_recogniser
-from agribot.sim.activities import NEAR_ACTIVITIES
 from models.activity.checkpoint import WeightsError, save_checkpoint
 from models.activity.stgcn import STGCN, STGCNConfig
 from models.activity.synth import CLASSES, make_subjects, simulate_sequence

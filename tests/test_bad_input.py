@@ -14,11 +14,11 @@ from replay_fakes import FAKE, register_fake, write_video
 
 from agribot import mission as schema
 from agribot.cli import main
+from agribot.core.vocabulary import Mode
 from agribot.mission import MODES, MissionError, load_mission, parse_mission, with_overrides
 from agribot.replay.cli import recording_name
 from agribot.report import output
 from agribot.report.output import reserve_temp, unwritable, write_atomic
-from behaviours.types import Mode
 
 GOOD = "name: ok\nduration: 5\n"
 FAST = "recognisers: {gesture: oracle, activity: oracle}\nperception: {leg_prediction: false}\n"

@@ -9,9 +9,9 @@ import pytest
 from agribot.commands import CommandGateFilter
 from agribot.control.follow import PID, follow_distance_goal, pure_pursuit_omega
 from agribot.control.safety import PersonGap, SafetyGovernor
+from agribot.core.world import Box, Occluders
 from agribot.mission import CommandGate, Following, Robot, Safety
 from agribot.recognisers.base import Estimate
-from agribot.sim.world import Box, Occluders
 
 
 def test_eq15_distance_goals() -> None:

@@ -6,12 +6,13 @@ import math
 
 import pytest
 
+from agribot.core.contracts import CommandEvent, Goal, Person, Snapshot
+from agribot.core.vocabulary import Mode
 from agribot.mission import Mission, Obstacle, World
 from agribot.navigation.planner import GridPlanner
 from behaviours.facing import Facing, turn_rate
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Goal, Mode, Person, Snapshot
 
 LOCKED, OTHER = 1, 2
 FACING = Facing()
@@ -188,10 +189,10 @@ def test_facing_rejects_inconsistent_tolerances() -> None:
 
 
 def test_a_locked_robot_looks_for_her_when_she_is_out_of_sight() -> None:
+    from agribot.core.contracts import CommandEvent, Person, Snapshot
     from behaviours.keys import tree_namespace
     from behaviours.modes import TreeConfig
     from behaviours.tree import create_tree, snapshot_writer, tree_reader
-    from behaviours.types import CommandEvent, Person, Snapshot
 
     ns = tree_namespace()
     tree, w, r = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)

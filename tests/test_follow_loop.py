@@ -11,11 +11,11 @@ import pytest
 
 from agribot.control.follow import FollowController
 from agribot.control.smoother import VelocitySmoother
+from agribot.core.contracts import CommandEvent, Person, Snapshot
 from agribot.mission import Following, Robot, Smoothing
 from behaviours.keys import tree_namespace
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Person, Snapshot
 
 ROBOT = Robot()
 

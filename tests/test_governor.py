@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, turn_closing_rate
+from agribot.core.vocabulary import Mode
+from agribot.core.world import Box, Occluders
 from agribot.mission import Robot, Safety
-from agribot.sim.world import Box, Occluders
-from behaviours.types import Mode
 
 SAFETY, ROBOT = Safety(), Robot()
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True) | st.floats(-5.0, 5.0)
@@ -115,7 +115,7 @@ def test_monitor_flags_the_new_invariants() -> None:
 
 
 def test_a_command_from_her_re_identified_track_is_authorised() -> None:
-    from behaviours.types import Decision
+    from agribot.core.contracts import Decision
 
     reacquire = Decision(0.0, 12, "reacquire", "", True, "re-identified", Mode.LOCKED, Mode.LOCKED)
     come = Decision(0.0, 12, "follow", "left_hand_come", True, "", Mode.LOCKED, Mode.FOLLOW)

@@ -96,13 +96,13 @@ def _swap_run(swap_at: float | None) -> list:  # type: ignore[type-arg]
     """Ana (track 1) locks and has the robot follow; bob walks beside her. At ``swap_at`` [s] the
     two step past each other in one tick, so the tracker hands ana's track to bob; at 6.5 s a
     "pause" comes from track 1. Returns the tree's decisions after ana's lock and follow."""
+    from agribot.core.contracts import CommandEvent, Snapshot
     from agribot.navigation.localisation import PoseEstimate
     from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
     from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
     from behaviours.keys import tree_namespace
     from behaviours.modes import TreeConfig
     from behaviours.tree import create_tree, snapshot_writer, tree_reader
-    from behaviours.types import CommandEvent, Snapshot
 
     rng = np.random.default_rng(2)
     pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
@@ -157,13 +157,13 @@ def _reid_run(gap_s: float, reappear: tuple[float, float], desc: np.ndarray) -> 
     """Ana locks (track 1) and has the robot follow; she is unseen for ``gap_s`` seconds (her
     track is dropped), then a new track appears at ``reappear`` with appearance ``desc``.
     Returns (locked track, mode) 2 s later."""
+    from agribot.core.contracts import CommandEvent, Snapshot
     from agribot.navigation.localisation import PoseEstimate
     from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
     from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
     from behaviours.keys import tree_namespace
     from behaviours.modes import TreeConfig
     from behaviours.tree import create_tree, snapshot_writer, tree_reader
-    from behaviours.types import CommandEvent, Snapshot
 
     rng = np.random.default_rng(3)
     pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)

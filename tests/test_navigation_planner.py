@@ -9,12 +9,12 @@ import time
 import numpy as np
 import pytest
 
+from agribot.core.world import Box, boxes_from_world
 from agribot.mission import Mission, Obstacle, Row, World
 from agribot.navigation.bench import orchard_mission
 from agribot.navigation.occupancy import InflationConfig, OccupancyGrid
 from agribot.navigation.planner import GridPlanner, PlannerConfig, path_length
 from agribot.navigation.route import distance_to_polyline
-from agribot.sim.world import Box, boxes_from_world
 
 
 def _orchard(**world: object) -> Mission:

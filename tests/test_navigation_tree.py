@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
+from agribot.core.contracts import CommandEvent, Person, Snapshot
+from agribot.core.vocabulary import Mode
 from agribot.mission import Mission, Obstacle, World, load_mission
 from agribot.navigation.planner import GridPlanner
 from behaviours.modes import TreeConfig
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Mode, Person, Snapshot
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
 LOCKED = 1

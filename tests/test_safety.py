@@ -13,12 +13,13 @@ from hypothesis import strategies as st
 from agribot.cli import main
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
+from agribot.core.contracts import Decision
+from agribot.core.vocabulary import Mode
+from agribot.core.world import Occluders
 from agribot.fuzz import random_mission, run_one
 from agribot.mission import Robot, Safety
 from agribot.recognisers.base import Estimate
 from agribot.runtime import MissionRunner, RunFailedError
-from agribot.sim.world import Occluders
-from behaviours.types import Decision, Mode
 
 SAFETY, ROBOT = Safety(), Robot()
 

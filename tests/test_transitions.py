@@ -6,11 +6,12 @@ import itertools
 
 import pytest
 
+from agribot.core.contracts import CommandEvent, Person, Snapshot
+from agribot.core.vocabulary import Mode
 from agribot.mission import COMMANDS, Authority
 from behaviours.modes import TreeConfig
 from behaviours.transitions import next_mode
 from behaviours.tree import create_tree, snapshot_writer, tree_reader
-from behaviours.types import CommandEvent, Mode, Person, Snapshot
 
 LOCKED, OTHER = 1, 2
 SETUP: dict[Mode, list[str]] = {  # commands from the locked worker that reach each mode

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.mission import Following
-from agribot.sim.activities import NEAR_ACTIVITIES
 
 
 def follow_distance_goal(activity: str | None, robot_length: float, cfg: Following) -> float:

@@ -44,8 +44,9 @@ from agribot.control.safety import (
     outline_distance,
     turn_closing_rate,
 )
+from agribot.core.contracts import Decision
+from agribot.core.vocabulary import Mode
 from agribot.mission import Robot, Safety
-from behaviours.types import Decision, Mode
 
 INVARIANTS: tuple[str, ...] = (
     "closing_below_gap",

@@ -33,9 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agribot.core.world import Occluders, outline_points
 from agribot.mission import Robot, Safety
-from agribot.sim.robot import outline_points
-from agribot.sim.world import Occluders
 
 LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
 SWEEP_STEPS = 8  # angles checked along a turn's sweep

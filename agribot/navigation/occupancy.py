@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from agribot.sim.world import Box
+from agribot.core.world import Box
 
 
 @dataclass(frozen=True)

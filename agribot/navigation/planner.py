@@ -24,15 +24,19 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
-from agribot.mission import Mission
+from agribot.config.robot import Navigation, Robot, Safety, World
+from agribot.core.world import boxes_from_world
+
+if TYPE_CHECKING:
+    from agribot.mission import Mission
 from agribot.navigation.gnss import gnss_model
 from agribot.navigation.occupancy import InflationConfig, OccupancyGrid
-from agribot.sim.world import boxes_from_world
 
 XY = tuple[float, float]
 
@@ -82,17 +86,23 @@ class GridPlanner:
 
     @classmethod
     def from_mission(cls, mission: Mission, resolution: float | None = None) -> GridPlanner:
-        """The planner for a mission: its solid boxes, its robot's footprint, its safety margin and
-        its GNSS receiver's bias (``navigation.keep_out_sigmas`` σ of it widen the keep-out)."""
-        r, nav = mission.robot, mission.navigation
+        """The planner for a mission's map and robot (:meth:`from_config`)."""
+        return cls.from_config(mission.world, mission.robot, mission.safety, mission.navigation, resolution)
+
+    @classmethod
+    def from_config(cls, world: World, robot: Robot, safety: Safety, nav: Navigation,
+                    resolution: float | None = None) -> GridPlanner:  # fmt: skip
+        """The planner for a map: its solid boxes, the robot's footprint, the safety margin and the
+        GNSS receiver's bias (``navigation.keep_out_sigmas`` σ of it widen the keep-out)."""
+        r = robot
         inflation = InflationConfig(
             half_width=r.width / 2.0, circumscribed=math.hypot(r.length, r.width) / 2.0,
-            margin=mission.safety.obstacle_margin, clearance_weight=nav.clearance_weight,
+            margin=safety.obstacle_margin, clearance_weight=nav.clearance_weight,
             clearance_decay=nav.clearance_decay, localisation=nav.keep_out_sigmas * gnss_model(nav).bias_sigma,
         )  # fmt: skip
-        grid = OccupancyGrid.from_boxes(boxes_from_world(mission.world), mission.world.size,
+        grid = OccupancyGrid.from_boxes(boxes_from_world(world), world.size,
                                         resolution or nav.grid_resolution, inflation)  # fmt: skip
-        keep_out = inflation.circumscribed + mission.safety.min_gap + 0.1
+        keep_out = inflation.circumscribed + safety.min_gap + 0.1
         return cls(grid, PlannerConfig(person_radius=keep_out, goal_snap=nav.arrival_tolerance))
 
     # ------------------------------------------------------------------ API

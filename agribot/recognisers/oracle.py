@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.core.vocabulary import ACTIVITY_LABELS
 from agribot.gestures import GESTURES
 from agribot.mission import RecogniserChoice
 from agribot.recognisers.base import Estimate, RecogniserContext, register_recogniser
-from agribot.sim.activities import ACTIVITY_LABELS
 
 
 class OracleRecogniser:

@@ -17,10 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from agribot.core.vocabulary import Mode
 from agribot.mission import Mission
 from agribot.replay.runner import STAGES, ReplayLog
 from agribot.report.output import write_figure, write_json, write_jsonl
-from behaviours.types import Mode
 
 MODES = [m.value for m in Mode]
 

@@ -11,9 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.report.output import write_figure
 from agribot.report.recorder import Recorder
-from agribot.sim.activities import NEAR_ACTIVITIES
 
 MODE_COLOURS = {
     "idle": "#9e9e9e", "locked": "#5c6bc0", "follow": "#43a047", "pause": "#fdd835",

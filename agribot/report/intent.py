@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.report.recorder import Recorder
-from agribot.sim.activities import NEAR_ACTIVITIES
 
 RECOGNITION_BUDGET = 1.0  # [s] after a change of true activity before the goal is judged
 STILL = 0.15  # [m/s] hip speed below which the worker counts as standing still

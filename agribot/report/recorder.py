@@ -1,14 +1,13 @@
-"""Records a run: per-tick series, tick-level events and the figures the report needs.
+"""Records a simulated run against its ground truth: per-tick series, the figures the report
+needs and the ground-truth events.
 
-Events (``events.jsonl``, one JSON object per line, in time order):
-``mode_change`` (from, to, why), ``command_accepted`` / ``command_ignored`` (track, worker,
-gesture, command, why), ``safety`` (the governor's interventions when they change),
-``collision``, ``plan`` (mode, points, length_m: a new planned path),
-``identity_switch`` (track, from, to, locked: a confirmed track's detections
-now come from a different real person than before), ``lock_released`` (track, worker, why:
-the locked worker was lost, or her track no longer looks like her), ``lock_reacquired`` (track,
-worker, why: she was re-identified on another track and keeps the lock). Ground truth (who a track really is,
-true distances) is used here only.
+``events.jsonl`` (one JSON object per line, in time order) is one list: the robot stack's
+event log (:mod:`agribot.stack.events`: commands accepted/ignored, locks released/reacquired,
+plans, mode changes, safety rules) writes a tick's decisions first, then this recorder appends
+what only the simulator knows: ``identity_switch`` (track, from, to, locked: a confirmed
+track's detections now come from a different real person than before), ``locked_split``,
+``collision``, ``violation`` and ``failure``. Ground truth (who a track really is, true
+distances) is used here only.
 """
 
 from __future__ import annotations
@@ -20,10 +19,11 @@ from typing import Any
 import numpy as np
 
 from agribot.control.safety import SafeCommand, outline_distance
+from agribot.core.contracts import Decision, Goal, Snapshot
+from agribot.core.vocabulary import Mode
 from agribot.mission import COMMANDS, Mission
 from agribot.perception.tracking import PersonTracker
 from agribot.sim.simulator import Simulator
-from behaviours.types import Decision, Goal, Mode, Snapshot
 
 
 @dataclass
@@ -55,12 +55,11 @@ SPLIT_HITS = 5  # her detections on another track before it counts as a split (n
 class Recorder:
     """Collects one run's series and events."""
 
-    def __init__(self, mission: Mission, sim: Simulator) -> None:
+    def __init__(self, mission: Mission, sim: Simulator, events: list[dict[str, Any]] | None = None) -> None:
+        """``events``: the run's event list, shared with the stack's event log (a new one by default)."""
         self.mission, self.sim = mission, sim
         self.series = Series(workers={w.id: [] for w in mission.workers})
-        self.events: list[dict[str, Any]] = []
-        self._mode: Mode | None = None
-        self._safety: tuple[str, ...] = ()
+        self.events: list[dict[str, Any]] = [] if events is None else events
         self._colliding = False
         self.nearest_person_x = math.inf  # robot-frame X [m] of the nearest person at the last tick
         self._gesture: dict[str, tuple[str, float]] = {}  # worker -> (true gesture, its onset [s])
@@ -71,8 +70,8 @@ class Recorder:
         self.obeyed_from_others_now = 0  # ... in the last recorded tick (for the invariant monitor)
         self._lock_owner = ""
         self.wall_time = 0.0
-        self.plans: list[tuple[float, str, np.ndarray]] = []  # (t [s], mode, planned path (N, 2) [m])
-        self._last_path: np.ndarray | None = None
+        #: (t [s], mode, planned path (N, 2) [m]); the runner shares the stack event log's list
+        self.plans: list[tuple[float, str, np.ndarray]] = []
         self.identity_switches = 0  # a confirmed track's detections changed real person
         self.locked_switches = 0  # ... of the locked track
         self._track_person: dict[int, int] = {}
@@ -82,7 +81,8 @@ class Recorder:
         self._split_person, self._split_tracks, self._split_until = -1, set[int](), math.inf
         self._split_hits: dict[int, int] = {}
 
-    def _worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
+    def worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
+        """The worker (ground truth) behind a track, "" for none or unknown."""
         tr = tracker.tracks.get(track_id) if track_id is not None else None
         if tr is None or tr.person < 0:
             return ""
@@ -94,46 +94,22 @@ class Recorder:
         s, truth, m = self.series, self.sim.truth, self.mission
         r = truth.robot
         t = round(snap.t, 6)
-        locked_worker = self._worker_of(tracker, locked)
+        locked_worker = self.worker_of(tracker, locked)
         self.obeyed_from_others_now = 0
         for d in decisions:
-            who = self._worker_of(tracker, d.track_id) if d.track_id >= 0 else ""
-            if d.command in ("release", "reacquire"):  # the lock ended (lost, identity doubt) or moved
-                kind = "lock_released" if d.command == "release" else "lock_reacquired"
-                self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
-                                    "why": d.reason})  # fmt: skip
-            elif d.command in COMMANDS:
-                kind = "command_accepted" if d.accepted else "command_ignored"
-                self.events.append({"t": t, "type": kind, "track": d.track_id, "worker": who,
-                                    "gesture": d.gesture, "command": d.command, "why": d.reason})  # fmt: skip
-                performer = self._performer(tracker, d.track_id)
-                if d.accepted and performer in self._gesture:
-                    label, onset = self._gesture[performer]
-                    if label == d.gesture:
-                        self.command_latencies.append(round(t - onset, 6))
-                        self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
-                if d.accepted and d.command == "lock":
-                    self._lock_owner = performer
-                elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
-                    self.accepted_from_others += 1  # the emergency stop is anyone's to give
-                    self.obeyed_from_others_now += 1
-        if goal.path is not None and goal.path is not self._last_path:  # a new (re)plan
-            self._last_path = goal.path
-            self.plans.append((t, mode.value, goal.path))
-            self.events.append({"t": t, "type": "plan", "mode": mode.value, "points": len(goal.path),
-                                "length_m": round(float(np.linalg.norm(np.diff(goal.path, axis=0), axis=1).sum()), 2),
-                                "why": goal.reason})  # fmt: skip
-        if mode is not self._mode:
-            why = next((d.reason for d in reversed(decisions) if d.accepted), goal.reason)
-            self.events.append({"t": t, "type": "mode_change",
-                                "from": self._mode.value if self._mode else None,
-                                "to": mode.value, "why": why, "locked_worker": locked_worker})  # fmt: skip
-            self._mode = mode
-        if safe.interventions != self._safety:
-            if safe.interventions:
-                self.events.append({"t": t, "type": "safety", "rules": list(safe.interventions),
-                                    "mode": mode.value})  # fmt: skip
-            self._safety = safe.interventions
+            if d.command not in COMMANDS:  # release, reacquire, reset, arrived: no gesture behind them
+                continue
+            performer = self._performer(tracker, d.track_id)
+            if d.accepted and performer in self._gesture:
+                label, onset = self._gesture[performer]
+                if label == d.gesture:
+                    self.command_latencies.append(round(t - onset, 6))
+                    self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
+            if d.accepted and d.command == "lock":
+                self._lock_owner = performer
+            elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
+                self.accepted_from_others += 1  # the emergency stop is anyone's to give
+                self.obeyed_from_others_now += 1
 
         self.count_identity_switches(t, tracker, locked)
         self.count_locked_splits(t, tracker, locked, decisions)

@@ -1,7 +1,7 @@
 """Procedural harvest, transition and loading postures (seed 000 §III-A classes).
 
-Activity labels are the classes the harvest/loading recogniser reports; seed 000 Eq 15
-maps them to the far (harvesting) or near (transition, loading) following distance.
+Activity labels (:mod:`agribot.core.vocabulary`) are the classes the harvest/loading recogniser
+reports; seed 000 Eq 15 maps them to the far (harvesting) or near (transition, loading) following distance.
 Each function returns a :class:`Posture` for time ``t`` [s] within the activity; ``side``
 is +1 when the crop is on the worker's left, -1 on the right.
 """
@@ -11,20 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from agribot.core.vocabulary import ACTIVITY_LABELS, HARVEST_POSTURES, NEAR_ACTIVITIES
 from agribot.sim.body import BodyDims, Posture
 
-HARVEST_POSTURES: tuple[str, ...] = ("standing", "semi_squat", "crouch")
-
-#: Every activity label, in the recogniser's class order.
-ACTIVITY_LABELS: tuple[str, ...] = (
-    "harvest_standing",
-    "harvest_semi_squat",
-    "harvest_crouch",
-    "transition",
-    "loading",
-)
-#: Labels after which the robot comes near (seed 000 Eq 15); every other label keeps it far.
-NEAR_ACTIVITIES: frozenset[str] = frozenset({"transition", "loading"})
+# The labels are the vocabulary's (agribot.core.vocabulary); re-exported here for existing imports.
+__all__ = ["ACTIVITY_LABELS", "HARVEST_POSTURES", "NEAR_ACTIVITIES", "ActivityStyle"]
 
 
 @dataclass(frozen=True)

@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from agribot.mission import Camera, Perception
+from agribot.config.robot import Camera, Perception
+from agribot.core.sensing import Detection
+from agribot.core.world import Occluders
 from agribot.perception.geometry import keypoints_to_robot, robot_to_camera
-from agribot.sim.world import Occluders
 from agribot.skeleton import NUM_JOINTS
 
 VISIBLE_CONF = (0.93, 0.04)  # mean, sigma of a clearly visible joint's confidence
@@ -25,21 +25,7 @@ OCCLUDED_CONF = (0.05, 0.45)  # uniform range for a hidden joint
 OCCLUDED_PIXEL_SIGMA = 6.0  # [px] an estimator's guess for a hidden joint
 
 
-@dataclass(frozen=True)
-class Detection:
-    """One person as the pose estimator + depth camera report them.
-
-    ``keypoints`` (17, 3): u, v [px], confidence; NaN u, v for joints not in the image.
-    ``depth`` (17,) [m] sampled at each keypoint (NaN without a return).
-    ``person`` is the simulator's index of who this is: ground truth, for the recorder and
-    the oracle only. ``appearance`` (6,): clothing chromaticity of the torso and legs
-    (:mod:`agribot.perception.identity`), NaN for a part not seen; None if not rendered.
-    """
-
-    keypoints: np.ndarray
-    depth: np.ndarray
-    person: int
-    appearance: np.ndarray | None = None
+# Detection (keypoints, depth, person, appearance) is the robot stack's input type.
 
 
 class RGBDCamera:

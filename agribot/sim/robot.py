@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agribot.mission import Robot
+from agribot.config.robot import Robot
+from agribot.core.world import outline_points
 
 
 @dataclass(frozen=True)
@@ -56,16 +57,3 @@ class SimRobot:
         local = self._outline
         c, sn = math.cos(s.heading), math.sin(s.heading)
         return np.stack([s.x + c * local[:, 0] - sn * local[:, 1], s.y + sn * local[:, 0] + c * local[:, 1]], 1)
-
-
-def outline_points(length: float, width: float, samples: int = 3) -> np.ndarray:
-    """Points on a length x width rectangle centred at the origin (x forward), shape (N, 2)."""
-    half_l, half_w = length / 2.0, width / 2.0
-    xs = np.linspace(-half_l, half_l, samples + 2)
-    ys = np.linspace(-half_w, half_w, samples)
-    return np.concatenate([
-        np.stack([xs, np.full_like(xs, half_w)], 1),
-        np.stack([xs, np.full_like(xs, -half_w)], 1),
-        np.stack([np.full_like(ys, half_l), ys], 1),
-        np.stack([np.full_like(ys, -half_l), ys], 1),
-    ])  # fmt: skip

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.core.world import Box, Occluders, boxes_from_world
 from agribot.mission import Mission
 from agribot.navigation.geodesy import LocalFrame
 from agribot.navigation.gnss import gnss_model
@@ -20,14 +21,14 @@ from agribot.sim.camera import Detection, RGBDCamera
 from agribot.sim.gnss import GnssReceiver
 from agribot.sim.robot import RobotState, SimRobot
 from agribot.sim.worker import WorkerActor, WorkerTruth
-from agribot.sim.world import Box, Occluders, boxes_from_world
 
 IMU_SIGMA = 0.003  # [rad]
 
 
 @dataclass(frozen=True)
-class SensorFrame:
-    """What the robot's sensors report at one tick (no ground truth in here)."""
+class Readings:
+    """What the simulated sensors report at one tick (the runner turns it into the stack's
+    :class:`agribot.core.sensing.SensorFrame`; no ground truth in here but each detection's person)."""
 
     t: float
     detections: list[Detection]
@@ -89,7 +90,7 @@ class Simulator:
     def _truth(self) -> Truth:
         return Truth(self.t, self.robot.state, [w.step(self.t) for w in self.workers])
 
-    def sense(self) -> SensorFrame:
+    def sense(self) -> Readings:
         """Sensor readings at the current time."""
         s = self.robot.state
         per = self.mission.perception
@@ -106,7 +107,7 @@ class Simulator:
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
         gnss = self.gnss.fix(self.t, s.x, s.y)
-        return SensorFrame(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
+        return Readings(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
                            fresh, self._proximity(s, self.rng_ring))  # fmt: skip
 
     def _appearance(self, d: Detection) -> np.ndarray:

@@ -8,7 +8,6 @@ pinhole parameters in pixels (seed 000 Eq 12 uses them to deproject).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -16,11 +15,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from pydantic import ValidationError
 
-from agribot.mission import Camera
-
-#: Horizontal field of view assumed for plain video without a camera block [deg]: a
-#: typical webcam or phone main camera (60-70 deg); the intrinsics follow from the width.
-DEFAULT_HFOV_DEG = 65.0
+from agribot.config.robot import Camera
+from agribot.core.sensing import DEFAULT_HFOV_DEG, Intrinsics  # noqa: F401 -- re-exported
 
 #: Largest colour image side a source may deliver [px] (4K UHD is 3840 x 2160): larger
 #: frames are refused when the source is opened (pose backends and memory are sized for this).
@@ -29,34 +25,6 @@ MAX_FRAME_SIDE = 4096
 
 class SourceError(RuntimeError):
     """A source that cannot be opened or read; the message names the file or device."""
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics of the colour image: focal lengths and principal point [px], size [px]."""
-
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    @classmethod
-    def from_fov(cls, width: int, height: int, hfov_deg: float = DEFAULT_HFOV_DEG) -> Intrinsics:
-        """Square pixels, centred principal point, fx = (W / 2) / tan(hfov / 2)."""
-        f = (width / 2.0) / math.tan(math.radians(hfov_deg) / 2.0)
-        return cls(f, f, width / 2.0, height / 2.0, int(width), int(height))
-
-    @classmethod
-    def of_camera(cls, cam: Camera) -> Intrinsics:
-        """The intrinsics of a mission's ``camera:`` block."""
-        return cls(cam.fx, cam.fy, cam.cx, cam.cy, int(cam.size[0]), int(cam.size[1]))
-
-    def scaled_to(self, width: int, height: int) -> Intrinsics:
-        """The same camera at another image size (a resized stream)."""
-        sx, sy = width / self.width, height / self.height
-        return Intrinsics(self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, int(width), int(height))
 
 
 def check_frame_size(name: str, width: int, height: int) -> None:

@@ -15,7 +15,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from agribot.sim.activities import NEAR_ACTIVITIES
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 
 FOLLOWING_CHANGE = 0.5  # [m] seed 000 §IV-C: a distance change that disturbs the worker
 TRANSITION_GRACE = 0.5  # [s] seed 000 §IV-C: recognised at most this long after loading starts

@@ -18,8 +18,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.recognisers.activity import NeuralActivityRecogniser
-from agribot.sim.activities import NEAR_ACTIVITIES
 from agribot.skeleton import Joint
 from models.realdata import (
     Recording,

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot import mission as ms
-from agribot.sim.activities import ACTIVITY_LABELS, HARVEST_POSTURES, NEAR_ACTIVITIES
+from agribot.core.vocabulary import ACTIVITY_LABELS, HARVEST_POSTURES, NEAR_ACTIVITIES
+from agribot.core.world import Box, Occluders
 from agribot.sim.camera import view_through_camera
 from agribot.sim.worker import WorkerActor
-from agribot.sim.world import Box, Occluders
 
 #: The recogniser's classes: seed 000's five plus the simulator's "standing" and "walking".
 CLASSES: tuple[str, ...] = (*ACTIVITY_LABELS, "standing", "walking")

@@ -1,0 +1,106 @@
+"""What a simulated run must meet: the ``expect:`` entries of a mission (checked by
+:mod:`agribot.report.expectations` against the simulator's ground truth)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, get_args
+
+from pydantic import (
+    Discriminator,
+    Field,
+    Tag,
+)
+
+from agribot.config.schema import MAX_DURATION, MAX_STEP, Bool, Finite, Fraction, Int, Strict, Time
+
+#: The behaviour tree's modes (:class:`agribot.core.vocabulary.Mode` values; a test keeps them equal).
+ModeName = Literal["idle", "locked", "follow", "pause", "navigate", "return", "emergency_stop"]
+MODES: tuple[str, ...] = get_args(ModeName)
+
+# --------------------------------------------------------------------------- expectations
+
+
+class ExpectMode(Strict):
+    mode: ModeName
+    at: Time
+
+
+class ExpectLocked(Strict):
+    locked: str | None  # worker id, or null for "nobody"
+    at: Time
+
+
+class ExpectReached(Strict):
+    reached: str  # a site name, or "nav_start"
+    within: Annotated[Finite, Field(gt=0.0, le=MAX_DURATION)]  # [s] of mission time
+
+
+class ExpectMinGap(Strict):
+    min_gap: Annotated[Finite, Field(gt=0.0, le=10.0)]  # [m] robot front to every person, over the whole run
+
+
+class ExpectIgnored(Strict):
+    ignored_commands_from_others: Bool
+
+
+class ExpectFollowError(Strict):
+    follow_distance_rms: Annotated[Finite, Field(gt=0.0, le=10.0)]  # [m] per activity, after settling
+    settle: Annotated[Finite, Field(ge=0.0, le=MAX_STEP)] = 3.0  # [s] after each change of distance goal
+
+
+class ExpectNoCollision(Strict):
+    no_collision: Bool
+
+
+class ExpectIdentitySwitches(Strict):
+    identity_switches: Annotated[Int, Field(ge=0, le=1_000_000)]  # at most this many track identity switches
+
+
+class ExpectFollowedOnly(Strict):
+    followed_only: str  # worker id: while following, the locked track only ever saw this worker
+
+
+class ExpectNearGoalLoading(Strict):
+    near_goal_loading: Fraction  # at least this share of true-loading ticks with the near goal
+
+
+class ExpectNoAwayFromStill(Strict):
+    no_reversing_from_still: Bool  # never reverses from a still, loading or harvesting worker
+
+
+class ExpectLockKept(Strict):
+    lock_kept: Bool  # the lock is never lost while the worker is within the camera's range
+
+
+EXPECT_KEYS = ("mode", "locked", "reached", "min_gap", "ignored_commands_from_others",
+               "follow_distance_rms", "no_collision", "identity_switches", "followed_only",
+               "near_goal_loading", "no_reversing_from_still", "lock_kept")  # fmt: skip
+
+
+def _expect_kind(value: Any) -> str | None:
+    if isinstance(value, dict):
+        found = [k for k in EXPECT_KEYS if k in value]
+        return found[0] if len(found) == 1 else None
+    return next((k for k in EXPECT_KEYS if hasattr(value, k)), None)
+
+
+Expectation = Annotated[
+    Annotated[ExpectMode, Tag("mode")]
+    | Annotated[ExpectLocked, Tag("locked")]
+    | Annotated[ExpectReached, Tag("reached")]
+    | Annotated[ExpectMinGap, Tag("min_gap")]
+    | Annotated[ExpectIgnored, Tag("ignored_commands_from_others")]
+    | Annotated[ExpectFollowError, Tag("follow_distance_rms")]
+    | Annotated[ExpectNoCollision, Tag("no_collision")]
+    | Annotated[ExpectIdentitySwitches, Tag("identity_switches")]
+    | Annotated[ExpectFollowedOnly, Tag("followed_only")]
+    | Annotated[ExpectNearGoalLoading, Tag("near_goal_loading")]
+    | Annotated[ExpectNoAwayFromStill, Tag("no_reversing_from_still")]
+    | Annotated[ExpectLockKept, Tag("lock_kept")],
+    Discriminator(
+        _expect_kind,
+        custom_error_type="expectation",
+        custom_error_message=f"each expectation needs exactly one of: {', '.join(EXPECT_KEYS)}",
+    ),
+]
+
