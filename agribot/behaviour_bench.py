@@ -53,9 +53,9 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from agribot.core.geodesy import LocalFrame
 from agribot.mission import COMMANDS, Mission
-from agribot.navigation.geodesy import LocalFrame
-from agribot.report.output import write_json
+from agribot.output import write_json
 from agribot.sweep import load_trials, ray_map
 
 TAG = 0xBE4A  # mixed into every family's generator

@@ -25,7 +25,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from agribot.report.output import write_json
+from agribot.output import write_json
 from agribot.tickbench import (
     SEED_PREDICTION_MS,
     SEED_TICK_MS,

@@ -21,7 +21,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from agribot.mission import Mission, MissionError, load_mission, with_overrides
-from agribot.report.output import unwritable
+from agribot.output import unwritable
 
 console = Console()
 errors = Console(stderr=True, soft_wrap=True, highlight=False)
@@ -36,7 +36,7 @@ EVALUATORS = {
     "gesture": "models.gesture.evaluate",
     "activity": "models.activity.evaluate",
     "tracking": "models.tracking.evaluate",
-    "following": "agribot.report.following",
+    "following": "agribot.trials",
     "behaviour": "agribot.behaviour_bench",
 }
 
@@ -53,9 +53,9 @@ COMMANDS = {"fuzz": "agribot.fuzz", "soak": "agribot.soak", "sweep": "agribot.sw
 def _run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from agribot.output import write_json, write_jsonl
     from agribot.report.expectations import check_all, metrics
     from agribot.report.figure import render_report
-    from agribot.report.output import write_json, write_jsonl
     from agribot.runtime import MissionRunner, RunFailedError
 
     if args.mission is None and not args.source:
@@ -229,8 +229,8 @@ def _dispatch(table: dict[str, str], what: str, argv: list[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``agribot`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "navbench":  # navigation targets (agribot/navigation/bench.py)
-        from agribot.navigation.bench import main as navbench_main
+    if argv and argv[0] == "navbench":  # navigation targets (agribot/navbench.py)
+        from agribot.navbench import main as navbench_main
 
         return navbench_main(argv[1:])
     if argv and argv[0] in ("train", "eval"):

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from agribot.config.robot import CommandGate
 from agribot.core.contracts import CommandEvent
-from agribot.mission import CommandGate
 from agribot.recognisers.base import Estimate
 
 

@@ -20,7 +20,7 @@ import torch
 from rich.console import Console
 from rich.table import Table
 
-from agribot.report.output import write_json
+from agribot.output import write_json
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "models" / "weights"
 TOLERANCE = 1e-4

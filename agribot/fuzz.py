@@ -29,10 +29,10 @@ from rich.progress import Progress
 from rich.table import Table
 
 from agribot.control.monitor import INVARIANTS
+from agribot.core.geodesy import LocalFrame
 from agribot.gestures import GESTURES
 from agribot.mission import Mission
-from agribot.navigation.geodesy import LocalFrame
-from agribot.report.output import write_json
+from agribot.output import write_json
 
 ORIGIN = (39.3621, 22.9420)
 SIZE = (30.0, 16.0)

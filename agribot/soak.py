@@ -18,7 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from agribot.mission import Mission
-from agribot.report.output import write_json
+from agribot.output import write_json
 
 
 def rss_mb() -> float:

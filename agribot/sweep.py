@@ -32,7 +32,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from agribot.report.output import write_atomic, write_figure, write_json
+from agribot.output import write_atomic, write_figure, write_json
 
 MISSIONS_DIR = Path(__file__).resolve().parents[1] / "missions"
 FIGURES = (

@@ -23,10 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.config.robot import Safety
 from agribot.control.safety import outline_distance
+from agribot.core import frames
 from agribot.core.contracts import Snapshot
 from agribot.core.world import outline_points
-from agribot.mission import Safety
 
 SWEEP_STEP = math.radians(5)  # [rad] between the checked outline poses of a turn
 
@@ -59,9 +60,8 @@ class Facing:
         return max(self.half_fov - self.margin - math.atan2(self.reach, max(distance, 1e-6)), self.stop)
 
 
-def wrap(angle: float) -> float:
-    """``angle`` [rad] wrapped into (-pi, pi]."""
-    return math.atan2(math.sin(angle), math.cos(angle))
+#: ``angle`` [rad] wrapped into (-pi, pi] (:func:`agribot.core.frames.wrap_angle`)
+wrap = frames.wrap_angle
 
 
 def worker_bearing(snap: Snapshot, track_id: int | None) -> tuple[float, float] | None:
@@ -104,12 +104,9 @@ def _robot_frame_points(snap: Snapshot) -> list[tuple[float, float]]:
     (proximity ring, recently lost tracks), then the tracker's coasting tracks."""
     pts = [(p.x, p.y) for p in snap.people] + list(snap.nearby)
     fresh = {p.track_id for p in snap.people}
-    x, y, h = snap.pose
-    c, s = math.cos(h), math.sin(h)
     for tid, (wx, wy) in snap.track_positions.items():
         if tid not in fresh:
-            dx, dy = wx - x, wy - y
-            pts.append((c * dx + s * dy, -s * dx + c * dy))
+            pts.append(frames.world_to_robot(wx, wy, snap.pose))
     return pts
 
 
@@ -129,8 +126,7 @@ def sweep_blocked(snap: Snapshot, angle: float, length: float, width: float, saf
     for px, py in _robot_frame_points(snap):
         now = outline_distance(px, py, length, width)
         for phi in phis:  # the robot turning by phi == the point turning by -phi in its frame
-            c, s = math.cos(phi), math.sin(phi)
-            gap = outline_distance(c * px + s * py, -s * px + c * py, length, width)
+            gap = outline_distance(*frames.unrotate(px, py, float(phi)), length, width)
             if gap < limit and gap < now - 1e-3:
                 return f"a person {gap:.2f} m from the turning outline"
     if clearance is None:
@@ -139,8 +135,7 @@ def sweep_blocked(snap: Snapshot, angle: float, length: float, width: float, saf
     local = outline_points(length, width)
 
     def outline_at(heading: float) -> np.ndarray:
-        c, s = math.cos(heading), math.sin(heading)
-        return np.stack([x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]], 1)
+        return np.stack(frames.robot_to_world(local[:, 0], local[:, 1], (x, y, heading)), 1)
 
     now = float(clearance(outline_at(h)).min())
     swept = np.concatenate([outline_at(h + float(phi)) for phi in phis])

@@ -16,10 +16,11 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from agribot.config.robot import Authority, Following, Navigation, Safety
 from agribot.control.follow import follow_distance_goal
+from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
 from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
-from agribot.mission import Authority, Following, Navigation, Safety
 from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
 from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
@@ -40,9 +41,7 @@ def straight_line_planner(start: tuple[float, float], goal: tuple[float, float],
 
 def people_in_world(snap: Snapshot) -> list[tuple[float, float]]:
     """World positions [m] of the people in this snapshot (robot frame -> world by the pose)."""
-    x, y, h = snap.pose
-    c, s = math.cos(h), math.sin(h)
-    return [(x + c * p.x - s * p.y, y + s * p.x + c * p.y) for p in snap.people]
+    return [frames.robot_to_world(p.x, p.y, snap.pose) for p in snap.people]
 
 
 @dataclass(frozen=True)
@@ -444,15 +443,13 @@ def straight_move_blocked(snap: Snapshot, v: float, nearest: int, config: TreeCo
 
 def _outline(config: TreeConfig, pose: tuple[float, float, float], shift: float) -> np.ndarray:
     """World points (N, 2) on the robot's outline after moving ``shift`` [m] straight."""
-    x, y, h = pose
-    c, sn = math.cos(h), math.sin(h)
     hl, hw = config.robot_length / 2.0, config.robot_width / 2.0
     xs = np.linspace(-hl, hl, 7) + shift
     ys = np.linspace(-hw, hw, 4)
     local = np.concatenate([np.stack([xs, np.full_like(xs, hw)], 1), np.stack([xs, np.full_like(xs, -hw)], 1),
                             np.stack([np.full_like(ys, hl + shift), ys], 1),
                             np.stack([np.full_like(ys, -hl + shift), ys], 1)])  # fmt: skip
-    return np.stack([x + c * local[:, 0] - sn * local[:, 1], y + sn * local[:, 0] + c * local[:, 1]], 1)
+    return np.stack(frames.robot_to_world(local[:, 0], local[:, 1], pose), 1)
 
 
 def nearest_x(snap: Snapshot, track_id: int) -> float:

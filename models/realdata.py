@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agribot.skeleton import KINECT_SDK_ORDER, UTD_MHAD_ORDER, kinect_to_coco
+from agribot.core.skeleton import KINECT_SDK_ORDER, UTD_MHAD_ORDER, kinect_to_coco
 
 UTKINECT_FPS = 30.0  # video frame rate the UTKinect frame ids count in [Hz]
 UTD_MHAD_FPS = 30.0  # [Hz]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agribot.skeleton import EDGES, NUM_JOINTS, Joint
+from agribot.core.skeleton import EDGES, NUM_JOINTS, Joint
 from models.activity.graph import (
     PARTITIONS,
     adjacency_stack,

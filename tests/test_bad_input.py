@@ -13,12 +13,12 @@ import pytest
 from replay_fakes import FAKE, register_fake, write_video
 
 from agribot import mission as schema
+from agribot import output
 from agribot.cli import main
 from agribot.core.vocabulary import Mode
 from agribot.mission import MODES, MissionError, load_mission, parse_mission, with_overrides
+from agribot.output import reserve_temp, unwritable, write_atomic
 from agribot.replay.cli import recording_name
-from agribot.report import output
-from agribot.report.output import reserve_temp, unwritable, write_atomic
 
 GOOD = "name: ok\nduration: 5\n"
 FAST = "recognisers: {gesture: oracle, activity: oracle}\nperception: {leg_prediction: false}\n"

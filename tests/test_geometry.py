@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from agribot.core.skeleton import empty_frame, kinect_to_coco, validate_frame
 from agribot.mission import Camera
 from agribot.perception.geometry import (
     deproject,
@@ -16,7 +17,6 @@ from agribot.perception.geometry import (
     level_to_robot,
     robot_to_camera,
 )
-from agribot.skeleton import empty_frame, kinect_to_coco, validate_frame
 
 
 def test_deproject_matches_eq12() -> None:

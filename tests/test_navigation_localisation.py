@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from agribot.core.geodesy import LocalFrame
 from agribot.mission import Navigation
-from agribot.navigation.geodesy import LocalFrame
 from agribot.navigation.gnss import GNSS_PRESETS, gnss_model
 from agribot.navigation.localisation import Localiser
 from agribot.sim.gnss import GnssReceiver

@@ -11,7 +11,7 @@ import pytest
 
 from agribot.core.world import Box, boxes_from_world
 from agribot.mission import Mission, Obstacle, Row, World
-from agribot.navigation.bench import orchard_mission
+from agribot.navbench import orchard_mission
 from agribot.navigation.occupancy import InflationConfig, OccupancyGrid
 from agribot.navigation.planner import GridPlanner, PlannerConfig, path_length
 from agribot.navigation.route import distance_to_polyline

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agribot.core.body import Body, BodyDims, Posture
+from agribot.core.skeleton import Joint
 from agribot.mission import Camera
 from agribot.perception.depth import depth_from_metric, estimate_depth
 from agribot.perception.geometry import keypoints_to_robot
 from agribot.pose import PoseDetection
-from agribot.sim.body import Body, BodyDims, Posture
-from agribot.skeleton import Joint
 from agribot.sources.base import Intrinsics
 
 

@@ -18,12 +18,12 @@ import pytest
 pytestmark = pytest.mark.mediapipe
 pytest.importorskip("mediapipe")
 
+from agribot.core.skeleton import Joint  # noqa: E402
 from agribot.mission import Camera  # noqa: E402
 from agribot.perception.depth import depth_from_metric  # noqa: E402
 from agribot.perception.geometry import keypoints_to_robot  # noqa: E402
 from agribot.pose import PoseBackend, PoseDetection, build_backend  # noqa: E402
 from agribot.pose.media import bikes_video, opencv_doc_image, read_frames  # noqa: E402
-from agribot.skeleton import Joint  # noqa: E402
 from agribot.sources.base import Intrinsics  # noqa: E402
 
 TOLERANCE_PX = 30.0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agribot.core.skeleton import Joint
 from agribot.perception.depth import (
     SEGMENTS,
     depth_from_height,
@@ -12,7 +13,6 @@ from agribot.perception.depth import (
     estimate_depth,
     sample_depth,
 )
-from agribot.skeleton import Joint
 from agribot.sources.base import Intrinsics
 
 INTR = Intrinsics(500.0, 500.0, 320.0, 240.0, 640, 480)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from agribot.core.skeleton import LOWER_LIMB_JOINTS
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import (
     ConstantVelocityPredictor,
@@ -16,7 +17,6 @@ from agribot.perception.fusion import (
     fusion_weight,
 )
 from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig, robot_to_world
-from agribot.skeleton import LOWER_LIMB_JOINTS
 
 LIMB_OFFSETS = np.array([[0.0, 0.1, 0.9], [0.0, -0.1, 0.9], [0.05, 0.1, 0.48], [-0.05, -0.1, 0.48],
                          [0.1, 0.1, 0.07], [-0.1, -0.1, 0.07]])  # fmt: skip

@@ -80,7 +80,7 @@ class World(Strict):
 
     @model_validator(mode="after")
     def _sites_inside(self) -> World:
-        from agribot.navigation.geodesy import LocalFrame
+        from agribot.core.geodesy import LocalFrame
 
         frame = LocalFrame(self.origin.lat, self.origin.lon)
         w, h = self.size

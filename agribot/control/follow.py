@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from agribot.config.robot import Following
 from agribot.core.vocabulary import NEAR_ACTIVITIES
-from agribot.mission import Following
 
 
 def follow_distance_goal(activity: str | None, robot_length: float, cfg: Following) -> float:

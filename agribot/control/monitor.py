@@ -36,6 +36,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass, field
 
+from agribot.config.robot import Robot, Safety
 from agribot.control.safety import (
     LOOKAHEAD,
     PersonGap,
@@ -46,7 +47,6 @@ from agribot.control.safety import (
 )
 from agribot.core.contracts import Decision
 from agribot.core.vocabulary import Mode
-from agribot.mission import Robot, Safety
 
 INVARIANTS: tuple[str, ...] = (
     "closing_below_gap",

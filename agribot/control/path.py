@@ -8,8 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agribot.config.robot import Navigation, Safety
 from agribot.control.safety import outline_distance
-from agribot.mission import Navigation, Safety
+from agribot.core import frames
 from agribot.navigation.localisation import PoseEstimate
 from agribot.navigation.route import ARRIVAL_AIM
 
@@ -55,7 +56,7 @@ def corners_ahead(path: np.ndarray, xy: np.ndarray, window: float) -> list[tuple
         if seg_len[j] < 1e-9:
             continue
         d = heading[j] - heading[j - 1]
-        out.append((run, abs(math.atan2(math.sin(d), math.cos(d)))))
+        out.append((run, abs(frames.wrap_angle(d))))
         run += float(seg_len[j])
     return out
 
@@ -130,8 +131,7 @@ class PathTracker:
         hl, hw = self.robot_length / 2.0, self.robot_width / 2.0
         local = np.array([[-hl, -hw], [0, -hw], [hl, -hw], [hl, 0], [hl, hw], [0, hw], [-hl, hw], [-hl, 0],
                           [hl / 2, hw], [hl / 2, -hw], [-hl / 2, hw], [-hl / 2, -hw]])  # fmt: skip
-        c, s = math.cos(pose.heading), math.sin(pose.heading)
-        return np.stack([pose.x + c * local[:, 0] - s * local[:, 1], pose.y + s * local[:, 0] + c * local[:, 1]], 1)
+        return np.stack(frames.robot_to_world(local[:, 0], local[:, 1], (pose.x, pose.y, pose.heading)), 1)
 
     def command(self, path: np.ndarray, pose: PoseEstimate,
                 people: Sequence[tuple[float, float]] = ()) -> tuple[float, float, float]:  # fmt: skip
@@ -146,8 +146,7 @@ class PathTracker:
         ld = min(max(self.cfg.lookahead * speed / self.cfg.cruise_speed, self.min_lookahead), self.cfg.lookahead)
         target = lookahead_point(path, xy, ld)
         dx, dy = target - xy
-        c, s = math.cos(pose.heading), math.sin(pose.heading)
-        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        lx, ly = frames.unrotate(dx, dy, pose.heading)
         alpha = math.atan2(ly, lx)
         dist = max(math.hypot(lx, ly), 1e-3)
         limit = self.turn_done if self._turning else self.turn_in_place

@@ -33,8 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agribot.config.robot import Robot, Safety
+from agribot.core import frames
 from agribot.core.world import Occluders, outline_points
-from agribot.mission import Robot, Safety
 
 LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
 SWEEP_STEPS = 8  # angles checked along a turn's sweep
@@ -85,8 +86,7 @@ def turn_closing_rate(x: float, y: float, w: float, length: float, width: float)
     least = math.inf
     for k in range(1, SWEEP_STEPS + 1):
         a = -w * LOOKAHEAD * k / SWEEP_STEPS
-        c, s = math.cos(a), math.sin(a)
-        least = min(least, outline_distance(c * x - s * y, s * x + c * y, length, width))
+        least = min(least, outline_distance(*frames.rotate(x, y, a), length, width))
     return (now - least) / LOOKAHEAD
 
 
@@ -121,9 +121,8 @@ class SafetyGovernor:
         h2 = h + w * LOOKAHEAD
         x2 = x + v * LOOKAHEAD * math.cos(h + 0.5 * w * LOOKAHEAD)
         y2 = y + v * LOOKAHEAD * math.sin(h + 0.5 * w * LOOKAHEAD)
-        c, s = math.cos(h2), math.sin(h2)
         o = self._outline
-        return np.stack([x2 + c * o[:, 0] - s * o[:, 1], y2 + s * o[:, 0] + c * o[:, 1]], 1)
+        return np.stack(frames.robot_to_world(o[:, 0], o[:, 1], (x2, y2, h2)), 1)
 
     def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float) -> float:
         """Clearance [m] of the outline to solid boxes after half a second of (v, w)."""

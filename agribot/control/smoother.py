@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from agribot.mission import Robot, Smoothing
+from agribot.config.robot import Robot, Smoothing
 
 
 def _step(target: float, value: float, rate: float, accel: float, decel: float, jerk: float,

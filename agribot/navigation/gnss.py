@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from agribot.mission import Navigation
+from agribot.config.robot import Navigation
 
 GNSS_PERIOD = 0.2  # [s] 5 Hz fixes
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from agribot.core.body import HIP_HEIGHT, SHANK, SHOULDER_HEIGHT, THIGH
 from agribot.core.sensing import Intrinsics
-from agribot.sim.body import HIP_HEIGHT, SHANK, SHOULDER_HEIGHT, THIGH
-from agribot.skeleton import Joint
+from agribot.core.skeleton import Joint
 
 ASSUMED_BODY_HEIGHT = 1.7  # [m] an adult's, when nothing better is known
 MIN_CONFIDENCE = 0.5  # keypoints used by the estimators

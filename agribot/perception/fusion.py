@@ -44,8 +44,9 @@ from typing import Protocol
 
 import numpy as np
 
+from agribot.core import frames
+from agribot.core.skeleton import LOWER_LIMB_JOINTS
 from agribot.navigation.localisation import PoseEstimate
-from agribot.skeleton import LOWER_LIMB_JOINTS
 
 LIMBS = np.asarray(LOWER_LIMB_JOINTS)
 #: Rows of the six-joint arrays that the following point uses, per method (hips; hips + knees).
@@ -154,14 +155,11 @@ class FusedPose:
 
 
 def _robot_to_world_xy(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    return np.stack([pose.x + c * xy[..., 0] - s * xy[..., 1], pose.y + s * xy[..., 0] + c * xy[..., 1]], -1)
+    return frames.robot_to_world_xy(xy, (pose.x, pose.y, pose.heading))
 
 
 def _world_to_robot_xy(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    dx, dy = xy[..., 0] - pose.x, xy[..., 1] - pose.y
-    return np.stack([c * dx + s * dy, -s * dx + c * dy], -1)
+    return frames.world_to_robot_xy(xy, (pose.x, pose.y, pose.heading))
 
 
 def _mid(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -169,8 +167,7 @@ def _mid(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a + b) / 2.0
 
 
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
+_wrap = frames.wrap_angle
 
 
 def point_of(joints: np.ndarray, method: str, usable: np.ndarray | None = None) -> np.ndarray:
@@ -271,12 +268,10 @@ class LowerLimbFuser:
         d = _wrap(shoulder_yaw - self.yaw_offset - self._line_yaw(pred[0, :2], pred[1, :2]))
         if abs(d) > self.config.max_yaw_fix:
             return pred
-        c, s = math.cos(d), math.sin(d)
         centre = _mid(pred[0, :2], pred[1, :2])
         out = pred.copy()
         rel = pred[:, :2] - centre
-        out[:, 0] = centre[0] + c * rel[:, 0] - s * rel[:, 1]
-        out[:, 1] = centre[1] + s * rel[:, 0] + c * rel[:, 1]
+        out[:, 0], out[:, 1] = frames.robot_to_world(rel[:, 0], rel[:, 1], (centre[0], centre[1], d))
         return out
 
     def _learn_yaw(self, shoulder_yaw: float | None, joints: np.ndarray) -> None:
@@ -293,9 +288,8 @@ class LowerLimbFuser:
     def _learn_torso(self, shoulders: np.ndarray | None, joints: np.ndarray, pose: PoseEstimate) -> None:
         if shoulders is None:
             return
-        c, s = math.cos(pose.heading), math.sin(pose.heading)
         d = shoulders - _mid(joints[0, :2], joints[1, :2])
-        offset = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])  # rotate into the world frame
+        offset = np.array(frames.rotate(d[0], d[1], pose.heading))  # rotate into the world frame
         a = self.config.torso_smoothing
         self.torso_offset = offset if self.torso_offset is None else (1 - a) * self.torso_offset + a * offset
 
@@ -303,9 +297,8 @@ class LowerLimbFuser:
         """Robot-frame (x, y) where the seen shoulders put the pelvis, if known."""
         if shoulders is None or self.torso_offset is None:
             return None
-        c, s = math.cos(pose.heading), math.sin(pose.heading)
         o = self.torso_offset
-        return shoulders - np.array([c * o[0] + s * o[1], -s * o[0] + c * o[1]])
+        return shoulders - np.array(frames.unrotate(o[0], o[1], pose.heading))
 
     def _history_in_robot_frame(self, pose: PoseEstimate) -> np.ndarray:
         hist = list(self.history)

@@ -14,7 +14,9 @@ import math
 
 import numpy as np
 
-from agribot.mission import Camera
+from agribot.config.robot import Camera
+from agribot.core import frames
+from agribot.core.frames import camera_to_level, level_to_robot
 
 
 def deproject(u: np.ndarray, v: np.ndarray, d: np.ndarray, cam: Camera) -> np.ndarray:
@@ -25,31 +27,13 @@ def deproject(u: np.ndarray, v: np.ndarray, d: np.ndarray, cam: Camera) -> np.nd
     return np.stack([(u - cam.cx) * d / cam.fx, (v - cam.cy) * d / cam.fy, d], axis=-1)
 
 
-def level(xyz: np.ndarray, pitch_down: float) -> np.ndarray:
-    """Undo the camera's downward pitch (seed 000 Eq 13). Shape (N, 3) -> (N, 3).
-
-    Eq 13 reads x' = x, y' = y cos θ - z sin θ, z' = y sin θ + z cos θ with θ the rotation
-    about the camera x axis; for a camera pitched *down* by ``pitch_down`` [rad], θ = -pitch_down.
-    """
-    theta = -pitch_down
-    c, s = math.cos(theta), math.sin(theta)
-    x, y, z = xyz[..., 0], xyz[..., 1], xyz[..., 2]
-    return np.stack([x, y * c - z * s, y * s + z * c], axis=-1)
-
-
-def level_to_robot(xyz_level: np.ndarray, camera_height: float) -> np.ndarray:
-    """Level camera frame -> robot frame: X = z', Y = -x', Z = height - y' [m]."""
-    return np.stack(
-        [xyz_level[..., 2], -xyz_level[..., 0], camera_height - xyz_level[..., 1]], axis=-1
-    )
+#: Undo the camera's downward pitch (seed 000 Eq 13): :func:`agribot.core.frames.camera_to_level`.
+level = camera_to_level
 
 
 def robot_to_camera(points: np.ndarray, cam: Camera) -> np.ndarray:
     """Robot-frame points (N, 3) -> camera frame (N, 3): the inverse of Eq 12-13's chain."""
-    p = math.radians(cam.pitch_deg)
-    c, s = math.cos(p), math.sin(p)
-    fwd, left, up = points[..., 0], points[..., 1], points[..., 2] - cam.height
-    return np.stack([-left, -fwd * s - up * c, fwd * c - up * s], axis=-1)
+    return frames.robot_to_camera(points, cam.height, math.radians(cam.pitch_deg))
 
 
 def keypoints_to_robot(

@@ -29,6 +29,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
+from agribot.core import frames
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import FusedPose, LowerLimbFuser
 
@@ -110,16 +111,12 @@ class Track:
 def robot_to_world(point: np.ndarray, pose: PoseEstimate) -> np.ndarray:
     """Robot-frame (X forward, Y left) [m] -> world (x, y) [m] under ``pose``. ``point``: (..., k)
     with k >= 2 (x, y first, e.g. a (17, 4) skeleton) -> (..., 2)."""
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    x, y = point[..., 0], point[..., 1]
-    return np.stack([pose.x + c * x - s * y, pose.y + s * x + c * y], axis=-1)
+    return frames.robot_to_world_xy(point, (pose.x, pose.y, pose.heading))
 
 
 def world_to_robot(xy: np.ndarray, pose: PoseEstimate) -> np.ndarray:
     """World (x, y) [m] -> robot frame (X forward, Y left) [m]."""
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    dx, dy = xy[0] - pose.x, xy[1] - pose.y
-    return np.array([c * dx + s * dy, -s * dx + c * dy])
+    return np.array(frames.world_to_robot(xy[0], xy[1], (pose.x, pose.y, pose.heading)))
 
 
 class PersonTracker:

@@ -23,12 +23,12 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from agribot.mission import Camera
+from agribot.config.robot import Camera
+from agribot.output import write_json
 from agribot.perception.depth import estimate_depth
 from agribot.perception.geometry import keypoints_to_robot
 from agribot.pose.base import PoseBackend, build_backend
 from agribot.pose.media import bikes_video, pad_to, read_frames
-from agribot.report.output import write_json
 from agribot.sources.base import Intrinsics
 
 STAGE = "pose + geometry: mediapipe, 640x480, 1 core (seed: YOLOv8n-pose, laptop GPU)"

@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agribot.mission import RecogniserChoice
+from agribot.config.robot import RecogniserChoice
+from agribot.core.skeleton import validate_frame
+from agribot.core.vocabulary import ACTIVITY_CLASSES
 from agribot.recognisers.base import Estimate, RecogniserContext, register_recogniser
-from agribot.skeleton import validate_frame
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "activity.pt"
 SAMPLE_PERIOD = 0.1  # [s] the model's frame spacing (10 Hz)
@@ -67,10 +68,9 @@ class NeuralActivityRecogniser:
         ``models.activity.checkpoint.WeightsError`` naming the file."""
         from agribot.onnxrt import file_key
         from models.activity.checkpoint import load_checkpoint
-        from models.activity.synth import CLASSES
 
-        model, _ = load_checkpoint(path, CLASSES)
-        return cls(model, CLASSES, model.config.window, cache_key=file_key(path))
+        model, _ = load_checkpoint(path, ACTIVITY_CLASSES)
+        return cls(model, ACTIVITY_CLASSES, model.config.window, cache_key=file_key(path))
 
     def _window(self, history: deque[tuple[float, np.ndarray]], t: float) -> np.ndarray:
         """The last ``window`` frames at 10 Hz ending at ``t``. Shape: (W, 17, 4)."""

@@ -15,7 +15,7 @@ from typing import Literal, Protocol
 
 import numpy as np
 
-from agribot.mission import RecogniserChoice
+from agribot.config.robot import RecogniserChoice
 
 Kind = Literal["gesture", "activity"]
 

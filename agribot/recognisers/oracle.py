@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.config.robot import RecogniserChoice
 from agribot.core.vocabulary import ACTIVITY_LABELS
 from agribot.gestures import GESTURES
-from agribot.mission import RecogniserChoice
 from agribot.recognisers.base import Estimate, RecogniserContext, register_recogniser
 
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from agribot.core.skeleton import EDGES
+from agribot.output import reserve_temp, write_atomic
 from agribot.replay.runner import TickResult
-from agribot.report.output import reserve_temp, write_atomic
-from agribot.skeleton import EDGES
 
 MIN_CONFIDENCE = 0.3  # joints drawn
 _PALETTE = ((66, 135, 245), (80, 200, 120), (240, 160, 60), (200, 80, 200), (60, 200, 220), (120, 120, 255))

@@ -26,8 +26,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from agribot.output import write_json
 from agribot.pose.media import bikes_video
-from agribot.report.output import write_json
 
 TARGET_FPS = 10.0
 STAGE = "replay: bikes clip end to end (source -> pose -> ... -> control)"

@@ -19,7 +19,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from agribot.mission import MAX_DURATION, NAME_PATTERN, Mission, MissionError, Recognisers, Source, with_overrides
-from agribot.report.output import unwritable, write_json, write_jsonl
+from agribot.output import unwritable, write_json, write_jsonl
 from agribot.sources.base import FrameSource, Intrinsics, SourceError, check_intrinsics
 
 console = Console()

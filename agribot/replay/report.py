@@ -19,8 +19,8 @@ import numpy as np
 
 from agribot.core.vocabulary import Mode
 from agribot.mission import Mission
+from agribot.output import write_figure, write_json, write_jsonl
 from agribot.replay.runner import STAGES, ReplayLog
-from agribot.report.output import write_figure, write_json, write_jsonl
 
 MODES = [m.value for m in Mode]
 

@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.patches import Polygon
 
 from agribot.core.vocabulary import NEAR_ACTIVITIES
-from agribot.report.output import write_figure
+from agribot.output import write_figure
 from agribot.report.recorder import Recorder
 
 MODE_COLOURS = {

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from agribot.control.safety import SafeCommand, outline_distance
+from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
 from agribot.core.vocabulary import Mode
 from agribot.mission import COMMANDS, Mission
@@ -120,7 +121,6 @@ class Recorder:
         s.followed.append(followed)
 
         gaps, xs = [], []
-        c, sn = math.cos(r.heading), math.sin(r.heading)
         for w in truth.workers:
             if self._gesture.get(w.worker, ("",))[0] != w.gesture:
                 prev = self._gesture.get(w.worker)
@@ -129,10 +129,9 @@ class Recorder:
                 self._gesture[w.worker] = (w.gesture, t)
             hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
             s.workers[w.worker].append((float(hx), float(hy)))
-            dx, dy = hx - r.x, hy - r.y
-            gaps.append(outline_distance(c * dx + sn * dy, -sn * dx + c * dy,
-                                         m.robot.length, m.robot.width))  # fmt: skip
-            xs.append(c * dx + sn * dy)
+            fx, fy = frames.world_to_robot(hx, hy, (r.x, r.y, r.heading))
+            gaps.append(outline_distance(fx, fy, m.robot.length, m.robot.width))
+            xs.append(fx)
         # Robot-frame forward offset [m] of the nearest person (truth), for the safety monitor.
         self.nearest_person_x = xs[int(np.argmin(gaps))] if gaps else math.inf
         clearance = self.sim.robot_clearance()

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from agribot.core.body import BodyDims, Posture
 from agribot.core.vocabulary import ACTIVITY_LABELS, HARVEST_POSTURES, NEAR_ACTIVITIES
-from agribot.sim.body import BodyDims, Posture
 
 # The labels are the vocabulary's (agribot.core.vocabulary); re-exported here for existing imports.
 __all__ = ["ACTIVITY_LABELS", "HARVEST_POSTURES", "NEAR_ACTIVITIES", "ActivityStyle"]

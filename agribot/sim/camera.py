@@ -16,9 +16,9 @@ import numpy as np
 
 from agribot.config.robot import Camera, Perception
 from agribot.core.sensing import Detection
+from agribot.core.skeleton import NUM_JOINTS
 from agribot.core.world import Occluders
 from agribot.perception.geometry import keypoints_to_robot, robot_to_camera
-from agribot.skeleton import NUM_JOINTS
 
 VISIBLE_CONF = (0.93, 0.04)  # mean, sigma of a clearly visible joint's confidence
 OCCLUDED_CONF = (0.05, 0.45)  # uniform range for a hidden joint

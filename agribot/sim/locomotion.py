@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from agribot.sim.body import BodyDims, Posture
+from agribot.core.body import BodyDims, Posture
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot.config.robot import Robot
+from agribot.core import frames
 from agribot.core.world import outline_points
 
 
@@ -55,5 +56,4 @@ class SimRobot:
         """Points on the outline of the robot's rectangle in the world frame, shape (N, 2)."""
         s = state or self.state
         local = self._outline
-        c, sn = math.cos(s.heading), math.sin(s.heading)
-        return np.stack([s.x + c * local[:, 0] - sn * local[:, 1], s.y + sn * local[:, 0] + c * local[:, 1]], 1)
+        return np.stack(frames.robot_to_world(local[:, 0], local[:, 1], (s.x, s.y, s.heading)), 1)

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.core.geodesy import LocalFrame
 from agribot.core.world import Box, Occluders, boxes_from_world
 from agribot.mission import Mission
-from agribot.navigation.geodesy import LocalFrame
 from agribot.navigation.gnss import gnss_model
 from agribot.perception.identity import chromaticity
 from agribot.sim.camera import Detection, RGBDCamera

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot import mission as ms
+from agribot.core.body import Body, BodyDims, Posture, body_to_world
 from agribot.gestures import GestureStyle, gesture_posture
 from agribot.sim.activities import (
     ActivityStyle,
@@ -24,7 +25,6 @@ from agribot.sim.activities import (
     harvest_posture,
     loading_posture,
 )
-from agribot.sim.body import Body, BodyDims, Posture, body_to_world
 from agribot.sim.locomotion import GaitStyle, gait_phase_rate, idle_posture, walking_posture
 
 BLEND = 0.4  # [s] posture cross-fade at the start of each segment

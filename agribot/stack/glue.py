@@ -14,7 +14,9 @@ import numpy as np
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap
+from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Person
+from agribot.core.frames import heading_aligned  # noqa: F401 -- re-exported (the stack's gesture input)
 from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.geometry import following_point
@@ -51,29 +53,16 @@ def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int =
     return Observation(skel, point, robot_to_world(anchor, pose), person, appearance)
 
 
-def heading_aligned(skel: np.ndarray, heading: float) -> np.ndarray:
-    """A robot-frame skeleton (17, 4) [m] rotated about z by the robot's ``heading`` [rad]:
-    robot-centred, axes parallel to the world's, so a robot turning in place does not make a
-    standing person seem to sweep across the view (at 5 m, turning at 0.5 rad/s looks like
-    walking at 2.5 m/s to the gesture features' body speed). Every gesture feature is
-    unchanged by one constant rotation about z, so a robot that does not turn sees exactly
-    what it saw before; translation is not removed (the camera's own motion along the line
-    of sight still shows as the person's)."""
-    out = skel.copy()
-    out[:, :2] = robot_to_world(skel, PoseEstimate(0.0, 0.0, heading, 0.0))  # rotation only
-    return out
-
-
 def people_in_view(tracker: PersonTracker, pose: PoseEstimate, t: float) -> list[Person]:
     """Confirmed tracks seen within ``SEEN_RECENTLY`` as the tree sees them: robot-frame x, y [m],
     whether the track is good enough to follow, and the radial speed [m/s] (+: moving away)."""
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
     people = []
     for tr in tracker.confirmed():
         if t - tr.last_seen <= SEEN_RECENTLY:
             x, y = world_to_robot(tr.position, pose)
             vx, vy = tr.velocity
-            radial = ((c * vx + s * vy) * x + (-s * vx + c * vy) * y) / max(math.hypot(x, y), 1e-6)
+            ux, uy = frames.unrotate(vx, vy, pose.heading)  # the track's world velocity, robot frame
+            radial = (ux * x + uy * y) / max(math.hypot(x, y), 1e-6)
             people.append(Person(tr.id, float(x), float(y), tracker.target_ok(tr.id, t), float(radial)))
     return people
 

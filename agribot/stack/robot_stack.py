@@ -19,10 +19,10 @@ from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
 from agribot.control.smoother import VelocitySmoother
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
+from agribot.core.geodesy import LocalFrame
 from agribot.core.sensing import CameraImage, Detection, Intrinsics, SensorFrame
 from agribot.core.vocabulary import Mode
 from agribot.core.world import Occluders, boxes_from_world
-from agribot.navigation.geodesy import LocalFrame
 from agribot.navigation.gnss import gnss_model
 from agribot.navigation.localisation import Localiser, PoseEstimate
 from agribot.navigation.planner import GridPlanner

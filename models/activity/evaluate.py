@@ -22,11 +22,11 @@ from rich.table import Table
 
 from models.activity import metrics as am
 from models.activity.checkpoint import WeightsError, load_checkpoint
+from models.activity.data import RUNS, SHIPPED, DataSpec
 from models.activity.features import sequence_windows
 from models.activity.graph import PARTITION_TITLES
 from models.activity.stgcn import STGCN
 from models.activity.synth import CLASSES, Sequence, make_dataset, make_subjects
-from models.activity.train import RUNS, SHIPPED, DataSpec
 
 
 @torch.no_grad()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agribot.skeleton import HIP_JOINTS, NUM_JOINTS
+from agribot.core.skeleton import HIP_JOINTS, NUM_JOINTS
 
 
 def _reference_points(xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from agribot.skeleton import ARM_JOINTS, EDGES, NUM_JOINTS
+from agribot.core.skeleton import ARM_JOINTS, EDGES, NUM_JOINTS
 
 #: (root, neighbour) -> subset label; returns None when j is not in B(i).
 LabelFn = Callable[[int, int], int]
@@ -37,7 +37,7 @@ def rest_pose_centre_distances() -> np.ndarray:
     The centre of gravity is the mean of all 17 joints (seed 000 §II-D 1), evaluated on the
     simulator's average 1.70 m standing body. Shape: (17,).
     """
-    from agribot.sim.body import STANDING, Body, BodyDims
+    from agribot.core.body import STANDING, Body, BodyDims
 
     joints = Body(BodyDims.from_height(1.70)).joints(STANDING)
     return np.linalg.norm(joints - joints.mean(axis=0), axis=1)

@@ -18,9 +18,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from agribot.core.skeleton import Joint
 from agribot.core.vocabulary import NEAR_ACTIVITIES
 from agribot.recognisers.activity import NeuralActivityRecogniser
-from agribot.skeleton import Joint
 from models.realdata import (
     Recording,
     data_root,

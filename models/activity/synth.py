@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot import mission as ms
-from agribot.core.vocabulary import ACTIVITY_LABELS, HARVEST_POSTURES, NEAR_ACTIVITIES
+from agribot.core.vocabulary import ACTIVITY_CLASSES, HARVEST_POSTURES, NEAR_ACTIVITIES
 from agribot.core.world import Box, Occluders
 from agribot.sim.camera import view_through_camera
 from agribot.sim.worker import WorkerActor
 
 #: The recogniser's classes: seed 000's five plus the simulator's "standing" and "walking".
-CLASSES: tuple[str, ...] = (*ACTIVITY_LABELS, "standing", "walking")
+CLASSES: tuple[str, ...] = ACTIVITY_CLASSES  # the vocabulary owns the class list
 CLASS_INDEX: dict[str, int] = {c: i for i, c in enumerate(CLASSES)}
 RATE_HZ = 10.0  # the runtime's recogniser rate
 FAR_GOAL = 1.4 + 0.6  # seed 000 Eq 15, camera to worker [m]

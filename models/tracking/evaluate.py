@@ -36,10 +36,10 @@ from rich.console import Console
 from rich.table import Table
 
 from agribot.navigation.localisation import PoseEstimate
+from agribot.output import write_json
 from agribot.perception.fusion import FusionConfig, LowerLimbFuser
 from agribot.perception.geometry import following_point
 from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig, robot_to_world, world_to_robot
-from agribot.report.output import write_json
 from models.tracking.predictor import DEFAULT_WEIGHTS, STSGCNPredictor
 from models.tracking.synth import TICK, Walk, perceive, simulate_walk, truth_in_robot_frame
 

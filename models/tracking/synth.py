@@ -21,11 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot import mission as ms
+from agribot.core.skeleton import LOWER_LIMB_JOINTS, NUM_JOINTS
 from agribot.mission import Camera, Perception
 from agribot.perception.geometry import keypoints_to_robot
 from agribot.sim.camera import OCCLUDED_CONF, OCCLUDED_PIXEL_SIGMA, RGBDCamera
 from agribot.sim.worker import WorkerActor
-from agribot.skeleton import LOWER_LIMB_JOINTS, NUM_JOINTS
 
 TICK = 0.1  # [s]
 LIMBS = np.asarray(LOWER_LIMB_JOINTS)

@@ -30,7 +30,7 @@ from rich.console import Console
 from rich.table import Table
 
 from agribot.mission import Mission, Row, World, load_mission
-from agribot.report.output import write_json
+from agribot.output import write_json
 
 MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
 NAV_MISSIONS = ("orchard_navigate", "unreachable_site", "navigate_and_return", "navigate_crossing_worker",
