@@ -25,7 +25,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from agribot.report.output import write_json
+from agribot.output import write_json
 from agribot.tickbench import (
     SEED_PREDICTION_MS,
     SEED_TICK_MS,
@@ -37,7 +37,8 @@ from agribot.tickbench import (
 MISSIONS_DIR = Path(__file__).resolve().parents[1] / "missions"
 BENCH_MISSION = "integrated_harvest"
 MODEL_BENCHES = ("models.gesture.bench", "models.activity.bench", "models.tracking.bench",
-                 "agribot.pose.bench")  # pose + geometry on real frames (a "skipped" row without MediaPipe)
+                 "agribot.pose.bench",  # pose + geometry on real frames (a "skipped" row without MediaPipe)
+                 "agribot.livebench")  # loopback Zenoh latency; YOLO-pose sizes x threads ("skipped" without a model)
 TARGET_RTF = {"neural": 20.0, "oracle": 500.0}
 TARGET_ACTIVITY_SPEEDUP = 7.0
 SEED_STAGE_MS = {"tracking": SEED_PREDICTION_MS, "stsgcn": SEED_PREDICTION_MS, "activity": 93.4, "robot": SEED_TICK_MS}

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from replay_fakes import FAKE, depth_image, indexed_frame, register_fake
 
-from agribot.live.brain import ReplayBrain
+from agribot.live.brain import StackBrain
 from agribot.live.config import LiveConfig
 from agribot.live.node import LiveNode
 from agribot.live.robot_peer import RobotPeer
@@ -102,10 +102,10 @@ class Running:
 
 
 def start_node(stack_session: Any, mission: Mission, config: LiveConfig, out: Path | None,
-               wrap: Callable[[ReplayBrain], Any] | None = None) -> Running:  # fmt: skip
+               wrap: Callable[[StackBrain], Any] | None = None) -> Running:  # fmt: skip
     """A LiveNode with the real stack (fake pose backend) running in a thread until stopped."""
     backend = build_backend(FAKE)
-    brain = ReplayBrain(mission, backend)
+    brain = StackBrain(mission)
     node = LiveNode(stack_session, config, wrap(brain) if wrap else brain, backend, brain.tick, out)
     running = Running(node, threading.Thread(target=lambda: None))
 

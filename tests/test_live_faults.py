@@ -116,7 +116,8 @@ def test_sigterm_stops_the_robot_and_exits_3(wave: tuple, tmp_path: Path) -> Non
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
         try:
             script = Script(keypoints, depths)
-            assert play_until(robot, script, lambda: bool(robot.states), timeout=60.0), "the stack never answered"
+            answered = play_until(robot, script, lambda: bool(robot.states) or proc.poll() is not None, 60.0)
+            assert answered and proc.poll() is None, proc.stdout.read() if proc.stdout else "the stack never answered"
             script.index = 0  # the worker's gestures from the start, now that the stack listens
             assert play_until(robot, script, moving(robot), timeout=25.0)
             sent = time.monotonic()

@@ -33,7 +33,7 @@ from live_helpers import (
 )
 from replay_fakes import simulated_people
 
-from agribot.live.brain import BrainStep, ReplayBrain
+from agribot.live.brain import BrainStep, StackBrain
 from agribot.live.robot_peer import RobotPeer
 from agribot.live.session import SessionOptions, open_session
 from agribot.pose.base import PoseDetection
@@ -57,7 +57,7 @@ def _events(out: Path) -> list[dict[str, Any]]:
 class FaultyBrain:
     """The real stack, raising on the first step after ``armed`` is set (a bug in a tick)."""
 
-    def __init__(self, brain: ReplayBrain) -> None:
+    def __init__(self, brain: StackBrain) -> None:
         self.brain, self.armed = brain, False
 
     def step(self, frame: Frame, detections: list[PoseDetection], operator_reset: bool) -> BrainStep:
@@ -83,7 +83,7 @@ def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) 
     found: dict[str, Any] = {"out": out}
     faulty: list[FaultyBrain] = []
 
-    def wrap(brain: ReplayBrain) -> FaultyBrain:
+    def wrap(brain: StackBrain) -> FaultyBrain:
         faulty.append(FaultyBrain(brain))
         return faulty[0]
 

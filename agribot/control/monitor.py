@@ -36,6 +36,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass, field
 
+from agribot.config.robot import Robot, Safety
 from agribot.control.safety import (
     LOOKAHEAD,
     PersonGap,
@@ -44,8 +45,8 @@ from agribot.control.safety import (
     outline_distance,
     turn_closing_rate,
 )
-from agribot.mission import Robot, Safety
-from behaviours.types import Decision, Mode
+from agribot.core.contracts import Decision
+from agribot.core.vocabulary import Mode
 
 INVARIANTS: tuple[str, ...] = (
     "closing_below_gap",

@@ -1,13 +1,16 @@
 """The seam between the live transport and the robot stack: one Protocol, one adapter.
 
 The live node needs only this from the stack: step once on a perceived frame (an image with
-depth, intrinsics, the robot's odometry pose and the people a pose backend found on it) and the
-operator's reset flag, and get back the governed command and what was decided. :class:`RobotBrain`
-is that Protocol; :class:`ReplayBrain` implements it over the recording runner's tick
-(:class:`agribot.replay.runner.ReplayRunner`: tracker, recognisers, command gate, tree,
-controllers, smoother, governor), calling into it rather than copying it. When the one
-``RobotStack`` of issue 19 lands, an adapter over its ``step`` replaces this one and nothing else
-in :mod:`agribot.live` changes.
+depth, intrinsics, the robot's odometry pose and the people a pose backend already found on it)
+and the operator's reset flag, and get back the governed command and what was decided.
+:class:`RobotBrain` is that Protocol; :class:`StackBrain` implements it over the one robot stack
+(:class:`agribot.stack.RobotStack`, issue 19), the same step the simulator and the recording
+runners take.
+
+Pose runs in the live node's own thread (a slow frame must not delay the watchdog), so the
+stack is built with :class:`Precomputed` as its pose backend: it hands the stack the detections
+the worker found on exactly that image, and the stack does the rest (depth sampling, Eq 12-14,
+tracking, recognisers, gate, tree, control, governor, event log).
 """
 
 from __future__ import annotations
@@ -15,19 +18,24 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import numpy as np
+
+from agribot.core.sensing import CameraImage, SensorFrame
+from agribot.core.vocabulary import Mode
 from agribot.mission import Mission
-from agribot.pose.base import PoseBackend, PoseDetection
-from agribot.replay.runner import ReplayRunner
+from agribot.pose.base import PoseDetection
+from agribot.replay.runner import check_recording_mission
 from agribot.sources.base import Frame
-from behaviours.types import Mode
+from agribot.stack import RobotStack
 
 
 @dataclass(frozen=True)
 class BrainStep:
     """One step's outcome: the governed ``v`` [m/s], ``w`` [rad/s] in base_link; the mode; the
-    locked track; this step's events (``mode_change``, ``command_accepted``/``command_ignored``,
-    ``safety``, ``tick``: the recording runner's event records); the governor's active rules;
-    how many people are tracked in view; ``estop`` whether the emergency stop is latched in the stack."""
+    locked track; this step's event records (the stack's ``mode_change``, ``command_accepted`` /
+    ``command_ignored``, ``lock_released``, ``safety``, ... and one ``tick``); the governor's
+    active rules; how many people are tracked in view; ``estop`` whether the emergency stop is
+    latched in the stack."""
 
     v: float
     w: float
@@ -47,50 +55,64 @@ class RobotBrain(Protocol):
         ...
 
 
-class _NoFrames:
-    """The live node feeds frames itself: the runner's own frame loop is never used."""
+class Precomputed:
+    """A pose backend that returns what the live node's pose worker found on the same image."""
 
-    name = "live"
-    fps: float | None = None
-    has_depth = True
-    frame_size: tuple[int, int] | None = None
-    first_intrinsics = None
+    name = "precomputed"
 
-    def __iter__(self) -> Any:
-        return iter(())
+    def __init__(self) -> None:
+        self._image: np.ndarray | None = None
+        self._detections: list[PoseDetection] = []
+
+    def hand(self, image: np.ndarray, detections: list[PoseDetection]) -> None:
+        """The next :meth:`estimate` of ``image`` returns ``detections``."""
+        self._image, self._detections = image, detections
+
+    def estimate(self, image: np.ndarray) -> list[PoseDetection]:
+        if image is not self._image:
+            raise RuntimeError("the stack asked for people on an image the pose worker did not see")
+        return self._detections
 
     def close(self) -> None:
         pass
 
 
-class ReplayBrain:
-    """:class:`RobotBrain` over :class:`ReplayRunner`'s tick.
+class StackBrain:
+    """:class:`RobotBrain` over :class:`agribot.stack.RobotStack`.
 
     ``mission`` gives the stack's configuration (robot, camera height and pitch, gestures, gate,
-    safety, following, authority); ``camera_offset`` (x forward, y left) [m] where the camera sits
-    on the robot. The runner's in-memory log is drained every step, so memory stays flat on a
-    long run.
+    safety, following, authority; a live robot has no ground truth, so the recognisers are the
+    neural ones, as on a recording). The stack's event records are drained every step, so memory
+    stays flat on a long run.
     """
 
-    def __init__(self, mission: Mission, backend: PoseBackend, camera_offset: tuple[float, float] = (0.0, 0.0),
-                 body_height: float | None = None) -> None:  # fmt: skip
-        kwargs: dict[str, Any] = {"camera_offset": camera_offset}
-        if body_height is not None:
-            kwargs["body_height"] = body_height
-        self.runner = ReplayRunner(mission, _NoFrames(), backend, **kwargs)
-        self.mission = self.runner.mission
+    def __init__(self, mission: Mission, body_height: float | None = None) -> None:
+        self.mission = check_recording_mission(mission)
+        self.pose = Precomputed()
+        kwargs: dict[str, Any] = {} if body_height is None else {"body_height": body_height}
+        self.stack = RobotStack(self.mission.stack_config(), pose_backend=self.pose, start_pose=(0.0, 0.0, 0.0),
+                                **kwargs)  # fmt: skip
 
     @property
     def tick(self) -> float:
         """The stack's tick [s]."""
-        return self.runner.dt
+        return self.stack.tick
 
     def step(self, frame: Frame, detections: list[PoseDetection], operator_reset: bool) -> BrainStep:
-        r = self.runner.tick(frame, operator_reset=operator_reset, detections=detections)
-        log = self.runner.log
-        events = list(log.events)
-        log.events.clear()
-        for series in (log.t, log.mode, log.v, log.w, log.distance, log.estimated, *log.times.values()):
-            series.clear()
-        tracked = sum(1 for p in r.people if p.track is not None)
-        return BrainStep(r.v, r.w, r.mode.value, r.locked, events, r.interventions, tracked, r.mode is Mode.ESTOP)
+        self.pose.hand(frame.color, detections)
+        out = self.stack.step(SensorFrame(t=frame.t, image=CameraImage(frame.color, frame.depth, frame.intrinsics),
+                                          pose=frame.pose, operator_reset=operator_reset))  # fmt: skip
+        records = self.stack.events.records
+        events = list(records)
+        records.clear()
+        events.append({
+            "t": round(frame.t, 6), "type": "tick", "frame": frame.index, "mode": out.mode.value,
+            "v": round(out.v, 4), "w": round(out.w, 4), "locked_track": out.locked,
+            "distance_m": None if out.distance is None else round(out.distance, 3),
+            "pose": None if frame.pose is None else [round(x, 4) for x in frame.pose],
+            "people": [{"track": p.track, "depth": p.depth, "gesture": p.gesture, "activity": p.activity,
+                        "distance_m": None if p.distance is None else round(p.distance, 3)} for p in out.detections],
+        })  # fmt: skip
+        tracked = sum(1 for p in out.detections if p.track is not None)
+        return BrainStep(out.v, out.w, out.mode.value, out.locked, events, tuple(out.command.interventions), tracked,
+                         out.mode is Mode.ESTOP)  # fmt: skip

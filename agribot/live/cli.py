@@ -4,7 +4,7 @@
 agribot live [ROBOT.yaml] [--connect tcp/HOST:7447]... [--listen tcp/0.0.0.0:7447]... [--zenoh-config F]
              [--mode peer|client] [--pose NAME] [--pose-model F] [--pose-size N] [--pose-threads N]
              [--pose-plugin MODULE] [--duration S] [--out DIR] [--json F] [--quiet]
-agribot live --bench [--pose-model F] [--seconds S] [--json F]
+agribot live --bench [--pose-model F] [--seconds S] [--json F]     # agribot.livebench (a tool)
 ```
 
 Exit codes: 0 the run ended after ``--duration``; 2 unusable input (a file, an option; nothing
@@ -46,8 +46,6 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="folder for events.jsonl, the e-stop latch and summary.json (default runs/live)")
     p.add_argument("--json", help="also write the summary to this JSON file")
     p.add_argument("--quiet", action="store_true", help="no mode log while running")
-    p.add_argument("--bench", action="store_true", help="loopback latency and pose benchmark (agribot.live.bench)")
-    p.add_argument("--seconds", type=float, default=20.0, help="with --bench: seconds of loopback traffic")
     return p
 
 
@@ -81,6 +79,9 @@ def load_robot(path: str | None) -> tuple[Any, LiveConfig]:
         mission = Mission.model_validate(data)
     except ValueError as exc:
         raise LiveConfigError(f"{path or '<defaults>'}: {exc}") from None
+    if live.camera.offset != (0.0, 0.0):
+        raise LiveConfigError(f"{path}: live.camera.offset: the robot stack takes the camera at the robot's centre "
+                              f"(seed 000 Eq 15's L/2); an offset camera is not supported yet")  # fmt: skip
     return mission, live
 
 
@@ -103,20 +104,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     for module in args.pose_plugin:
         importlib.import_module(module)
-    if args.bench:
-        from agribot.live.bench import bench_main
-
-        return bench_main(pose_model=args.pose_model, seconds=args.seconds, json_path=args.json)
     try:
         mission, live = load_robot(args.robot)
     except LiveConfigError as exc:
         errors.print(str(exc))
         return 2
-    from agribot.live.brain import ReplayBrain
+    from agribot.live.brain import StackBrain
     from agribot.live.node import LiveNode
     from agribot.live.session import open_session
+    from agribot.output import unwritable, write_json
     from agribot.pose.base import build_backend
-    from agribot.report.output import unwritable, write_json
 
     out = Path(args.out or "runs/live")
     problem = unwritable(out) or (unwritable(Path(args.json), "file") if args.json else None)
@@ -130,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     options = SessionOptions(mode=args.mode, connect=tuple(args.connect), listen=tuple(args.listen),
                              config_file=args.zenoh_config)  # fmt: skip
-    brain = ReplayBrain(mission, backend, camera_offset=live.camera.offset)
+    brain = StackBrain(mission)
     try:
         session = open_session(options)
     except Exception as exc:  # zenoh raises ZError for a bad endpoint or config

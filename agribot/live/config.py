@@ -23,7 +23,7 @@ live:
   tick_overrun: 0.5                              # [s] a tick still running this long: the robot is stopped
   watchdog_period: 0.02                          # [s] how often the watchdog looks
   depth_tolerance: 0.02                          # [s] colour/depth stamps paired within this
-  camera: {height: 1.7, pitch_deg: 20, offset: [0.0, 0.0]}   # mounting; offset x forward, y left [m]
+  camera: {height: 1.7, pitch_deg: 20, offset: [0.0, 0.0]}   # mounting; offset x forward, y left [m] (0 for now)
   latch_file: null                               # where the e-stop latch survives a restart (default: OUT/estop.latch)
 ```
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agribot.sources.base import Intrinsics
+from agribot.core.sensing import Intrinsics
 from agribot.sources.odometry import PlanarPose, planar_pose, stamp_ns
 from agribot.sources.rosbag import decode_image
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agribot.core.sensing import Intrinsics
 from agribot.live.brain import BrainStep, RobotBrain
 from agribot.live.config import LiveConfig
 from agribot.live.keys import bridge_key
@@ -48,21 +49,16 @@ from agribot.live.messages import (
 from agribot.live.pose_worker import DepthPairer, Perceived, PoseWorker
 from agribot.live.watchdog import CommandOutput, StopRequested, Watchdog, install_exit_stops
 from agribot.pose.base import PoseBackend
-from agribot.sources.base import Intrinsics
 from agribot.sources.odometry import OdometryTrack, PlanarPose
+from agribot.timing import percentiles_ms
 
 
 def percentiles(values: list[float]) -> dict[str, float | None]:
     """p50 and p99 of ``values`` in milliseconds (None when empty)."""
     if not values:
         return {"p50_ms": None, "p99_ms": None, "n": 0}
-    s = sorted(values)
-
-    def q(p: float) -> float:
-        k = min(len(s) - 1, max(0, math.ceil(p * len(s)) - 1))
-        return round(s[k] * 1e3, 3)
-
-    return {"p50_ms": q(0.5), "p99_ms": q(0.99), "n": len(s)}
+    p50, p99 = percentiles_ms(values)
+    return {"p50_ms": round(p50, 3), "p99_ms": round(p99, 3), "n": len(values)}
 
 
 class EventLog:

@@ -22,10 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.core.sensing import Intrinsics
 from agribot.live.mailbox import Latest
 from agribot.live.messages import StampedImage, decode_image_bytes
 from agribot.pose.base import PoseBackend, PoseDetection
-from agribot.sources.base import Frame, Intrinsics
+from agribot.sources.base import Frame
 from agribot.sources.odometry import PlanarPose
 
 #: How long a colour image waits for its aligned depth image [s] before going on without.

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from agribot.core.sensing import Intrinsics
 from agribot.live.config import LiveConfig
 from agribot.live.keys import bridge_key
 from agribot.live.messages import (
@@ -32,7 +33,6 @@ from agribot.live.messages import (
     odometry_msg,
     serialize,
 )
-from agribot.sources.base import Intrinsics
 from agribot.sources.odometry import PlanarPose
 
 

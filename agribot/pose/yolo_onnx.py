@@ -153,6 +153,11 @@ class YoloOnnxPose:
         if len(out) != 3 or all(isinstance(d, int) and d != ROW for d in out[1:]):
             raise ValueError(f"yolo-onnx: expected an output of shape (1, {ROW}, N) or (1, N, {ROW}), got {out}")
 
+    @property
+    def input_hw(self) -> tuple[int, int]:
+        """The network's input (height, width) [px]: the model's own for a fixed-shape model, else ``input_size``."""
+        return (int(self._size[0]), int(self._size[1]))
+
     def estimate(self, image: np.ndarray) -> list[PoseDetection]:
         """``image`` (H, W, 3) uint8 BGR -> the people found, best score first, u, v in image pixels."""
         if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
