@@ -44,7 +44,8 @@ def free_endpoint() -> str:
 
 def live_config(**changes: Any) -> LiveConfig:
     """The default topics with the tests' stale limits."""
-    return LiveConfig.model_validate({"stale": {"camera": TEST_STALE, "odom": TEST_STALE}} | changes)
+    return LiveConfig.model_validate({"stale": {"camera": TEST_STALE, "odom": TEST_STALE},
+                                      "tick_overrun": TEST_STALE} | changes)  # fmt: skip
 
 
 @contextlib.contextmanager
@@ -78,12 +79,35 @@ class Script:
             self.index += 1
 
 
+class SlowOnce:
+    """A pose backend that takes ``seconds`` longer on the next image after :meth:`arm` (a slow frame)."""
+
+    def __init__(self, backend: Any) -> None:
+        self.backend, self.name = backend, f"slow-once {backend.name}"
+        self._delay = 0.0
+        self.slow_started: float | None = None
+
+    def arm(self, seconds: float) -> None:
+        self._delay = seconds
+
+    def estimate(self, image: np.ndarray) -> Any:
+        if self._delay:
+            delay, self._delay = self._delay, 0.0
+            self.slow_started = time.monotonic()
+            time.sleep(delay)  # sleeps release the GIL, as onnxruntime does while it computes
+        return self.backend.estimate(image)
+
+    def close(self) -> None:
+        self.backend.close()
+
+
 @dataclass
 class Running:
     """A live node running in a thread of the test process."""
 
     node: LiveNode
     thread: threading.Thread
+    backend: SlowOnce
     result: dict[str, Any] = field(default_factory=dict)
 
     def __enter__(self) -> Running:
@@ -104,10 +128,10 @@ class Running:
 def start_node(stack_session: Any, mission: Mission, config: LiveConfig, out: Path | None,
                wrap: Callable[[StackBrain], Any] | None = None) -> Running:  # fmt: skip
     """A LiveNode with the real stack (fake pose backend) running in a thread until stopped."""
-    backend = build_backend(FAKE)
+    backend = SlowOnce(build_backend(FAKE))
     brain = StackBrain(mission)
     node = LiveNode(stack_session, config, wrap(brain) if wrap else brain, backend, brain.tick, out)
-    running = Running(node, threading.Thread(target=lambda: None))
+    running = Running(node, threading.Thread(target=lambda: None), backend)
 
     def run() -> None:
         running.result["code"] = node.run(None, handle_signals=False)

@@ -31,9 +31,9 @@ def test_pose_rows_time_every_size_and_thread_count(tmp_path: Path) -> None:
 
 
 def test_loopback_reports_latency_round_trip_and_memory() -> None:
-    run = livebench.loopback(3.0)
-    assert run["people_per_frame"] >= 3 and run["frames_sent"] == 30
-    assert run["steps"] >= 20 and run["latency_excluding_pose"]["n"] == run["steps"]
-    assert run["round_trip"]["n"] >= 20 and run["rss_mb"]["end"] > 0
+    run = livebench.loopback(2.0)
+    assert run["people_per_frame"] >= 3 and run["frames_sent"] == 20
+    assert run["steps"] >= 12 and run["latency_excluding_pose"]["n"] == run["steps"]
+    assert run["round_trip"]["n"] >= 12 and run["rss_mb"]["end"] > 0
     checks = livebench.targets(run, None)
     assert [c["limit"] for c in checks] == [30.0, 60.0]

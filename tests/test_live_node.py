@@ -110,6 +110,14 @@ def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) 
             found["diagnostics"] = list(robot.diagnostics)
             found["moving_again"] = play_until(robot, script, moving(robot), timeout=5.0)
             play_until(robot, script, lambda: script.index >= 95, timeout=5.0)  # Ben's gestures, up to 9.5 s
+            # one pose frame takes 1 s: the watchdog goes on checking and stops the robot meanwhile
+            found["moving_before_slow"] = play_until(robot, script, moving(robot), timeout=5.0)
+            checks = running.node.watchdog.checks
+            running.backend.arm(1.0)
+            play_until(robot, script, lambda: False, timeout=1.2)
+            slow = running.backend.slow_started
+            found["slow_zero"] = None if slow is None else first_zero_after(robot, slow)
+            found["checks_during_slow"] = running.node.watchdog.checks - checks
             # the robot's peer is lost while the robot is driven
             found["moving_before_loss"] = play_until(robot, script, moving(robot), timeout=5.0)
             robot.close()
@@ -191,6 +199,13 @@ def test_camera_stopping_stops_the_robot_within_the_limit(followed: dict[str, An
     assert any("odometry stale" in e["faults"] for e in watchdog)
     stale = [d for _, d in followed["diagnostics"] if "camera stale" in d.status[0].message]
     assert stale and stale[0].status[0].level == 2  # ERROR
+
+
+def test_a_slow_pose_frame_never_delays_the_watchdog(followed: dict[str, Any]) -> None:
+    assert followed["moving_before_slow"]
+    assert followed["slow_zero"] is not None and followed["slow_zero"] <= LIMIT  # tick_overrun 0.3 s + 0.1 s
+    assert followed["checks_during_slow"] >= 20  # every 20 ms while the pose thread slept for 1 s
+    assert any("pose overrun" in e["faults"] for e in followed["events"] if e["type"] == "watchdog")
 
 
 def test_losing_the_robots_peer_stops_the_robot_and_the_stack_reconnects(followed: dict[str, Any]) -> None:

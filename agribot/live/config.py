@@ -20,7 +20,7 @@ live:
   cmd_frame_id: base_link                        # TwistStamped header.frame_id
   reset_type: bool                               # bool | empty
   stale: {camera: 0.5, odom: 0.5, gnss: 2.0}     # [s] older than this: the robot is stopped (gnss: only reported)
-  tick_overrun: 0.5                              # [s] a tick still running this long: the robot is stopped
+  tick_overrun: 0.5                              # [s] a tick or a pose frame still running this long: stopped
   watchdog_period: 0.02                          # [s] how often the watchdog looks
   depth_tolerance: 0.02                          # [s] colour/depth stamps paired within this
   camera: {height: 1.7, pitch_deg: 20, offset: [0.0, 0.0]}   # mounting; offset x forward, y left [m] (0 for now)

@@ -23,7 +23,8 @@ import json
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,7 +54,7 @@ from agribot.sources.odometry import OdometryTrack, PlanarPose
 from agribot.timing import percentiles_ms
 
 
-def percentiles(values: list[float]) -> dict[str, float | None]:
+def percentiles(values: Sequence[float]) -> dict[str, float | None]:
     """p50 and p99 of ``values`` in milliseconds (None when empty)."""
     if not values:
         return {"p50_ms": None, "p99_ms": None, "n": 0}
@@ -89,14 +90,22 @@ class EventLog:
                 self._f = None
 
 
+#: Steps whose timings the summary keeps (the last hour at 10 Hz): memory stays bounded on a long run.
+KEEP_STEPS = 36_000
+
+
+def _window() -> deque[float]:
+    return deque(maxlen=KEEP_STEPS)
+
+
 @dataclass
 class LiveStats:
-    """Per-step timings [s] and counters of one live run."""
+    """Per-step timings [s] (the last :data:`KEEP_STEPS`) and counters of one live run."""
 
-    latency: list[float] = field(default_factory=list)  # image bytes in -> cmd_vel out
-    latency_no_pose: list[float] = field(default_factory=list)  # the same less the pose backend's time
-    pose: list[float] = field(default_factory=list)
-    step: list[float] = field(default_factory=list)  # the stack's step alone
+    latency: deque[float] = field(default_factory=_window)  # image bytes in -> cmd_vel out
+    latency_no_pose: deque[float] = field(default_factory=_window)  # the same less the pose backend's time
+    pose: deque[float] = field(default_factory=_window)
+    step: deque[float] = field(default_factory=_window)  # the stack's step alone
     steps: int = 0
     faults: dict[str, int] = field(default_factory=dict)  # fault -> times it became active
     exit_reason: str = ""
@@ -215,6 +224,9 @@ class LiveNode:
         started = self.step_started
         if started is not None and now - started > c.tick_overrun:
             faults.append("tick overrun")
+        busy = self.pose.busy_since
+        if busy is not None and now - busy > c.tick_overrun:
+            faults.append("pose overrun")  # the newest command is getting old: never let the base coast on it
         if self.pose.error is not None and self.failure is None:
             faults.append(f"failure: pose worker: {self.pose.error}")
         if self.latch is not None and self.latch.latched and (self.last is None or not self.last.estop):
