@@ -91,18 +91,13 @@ def _gesture_forward(repeats: int = 300) -> dict[str, Any]:
 
     from agribot.export import NETWORKS
     from agribot.flops import lstm_stack_flops
-    from agribot.timing import percentiles_ms, time_calls
+    from agribot.timing import one_torch_thread, percentiles_ms, time_calls
 
     net, shape = NETWORKS["gesture"]()
     gflop = lstm_stack_flops(net, shape[1]) / 1e9
     x = torch.zeros(shape)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        with torch.inference_mode():
-            p50, p99 = percentiles_ms(time_calls(lambda _: net(x), repeats, warmup=20))
-    finally:
-        torch.set_num_threads(threads)
+    with one_torch_thread(), torch.inference_mode():
+        p50, p99 = percentiles_ms(time_calls(lambda _: net(x), repeats, warmup=20))
     return {"stage": f"gesture LSTM forward (torch eager, {shape[1]} frames, {gflop * 1e3:.2f} MFLOP, 1 core)",
             "p50_ms": p50, "p99_ms": p99, "gflop": gflop, "gflops": gflop / (p50 / 1e3)}  # fmt: skip
 

@@ -12,20 +12,16 @@ import numpy as np
 import torch
 from torch import nn
 
-from agribot.timing import time_calls
+from agribot.timing import one_torch_thread, time_calls
 
 
 def matmul_gflops(n: int = 512, repeats: int = 40) -> dict[str, Any]:
     """Median and best GFLOP/s of a float32 n x n ``torch.mm`` on one thread."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_torch_thread():
         g = torch.Generator().manual_seed(0)
         a, b = torch.randn(n, n, generator=g), torch.randn(n, n, generator=g)
         out = torch.empty(n, n)
         times = np.asarray(time_calls(lambda _: torch.mm(a, b, out=out), repeats, warmup=5))
-    finally:
-        torch.set_num_threads(threads)
     flop = 2.0 * n**3
     return {"n": n, "threads": 1, "dtype": "float32", "gflops_median": flop / float(np.median(times)) / 1e9,
             "gflops_best": flop / float(times.min()) / 1e9}  # fmt: skip

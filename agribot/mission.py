@@ -417,6 +417,33 @@ def parse_mission(text: str | bytes, source: str = "<mission>") -> Mission:
         raise MissionError("invalid mission\n  " + "\n  ".join(_problem_lines(exc, root, source))) from None
 
 
+#: Mission keys that belong to a simulated scenario or its expectations, not to a robot.
+SCENARIO_KEYS = ("duration", "tick_jitter", "workers", "expect")
+
+
+def parse_stack_config(text: str | bytes, source: str = "<robot>") -> StackConfig:
+    """A robot's stack configuration (for a recording or a live robot) from YAML ``text``: a
+    mission file's robot/stack sections (``world``, ``robot``, ``perception``, ``recognisers``,
+    ``gestures``, ``command_gate``, ``safety``, ``authority``, ``following``, ``smoothing``,
+    ``navigation``, ``tick``, ``seed``, ``source``), checked by the same schema, bounds and
+    cross-field rules; a scenario key (:data:`SCENARIO_KEYS`) is an error. Raises
+    :class:`MissionError` with one ``source:line: field: why`` line per problem."""
+    text = _decode(text, source) if isinstance(text, bytes) else text
+    _check_text(text, source)
+    data, root = _load_yaml(text, source)
+    if not isinstance(data, dict):
+        raise MissionError(f"{source}: a robot configuration must be a mapping of keys, got {type(data).__name__}")
+    scenario = [k for k in SCENARIO_KEYS if k in data]
+    if scenario:
+        raise MissionError(f"{source}: {', '.join(scenario)}: a robot configuration has no scenario "
+                           f"({', '.join(SCENARIO_KEYS)} belong to a mission)")  # fmt: skip
+    try:
+        mission = Mission.model_validate({"name": "robot", **data, "duration": MAX_DURATION})
+    except ValidationError as exc:
+        raise MissionError("invalid robot configuration\n  " + "\n  ".join(_problem_lines(exc, root, source))) from None
+    return mission.stack_config()
+
+
 def _field_path(loc: tuple[int | str, ...]) -> str:
     """Dotted field path, without the union tags pydantic inserts after a list index."""
     parts: list[str] = []
@@ -448,3 +475,14 @@ def load_mission(path: str | Path) -> Mission:
     except OSError as exc:
         raise MissionError(f"{path}: cannot read mission file: {exc.strerror}") from None
     return parse_mission(data, str(path))
+
+
+def load_stack_config(path: str | Path) -> StackConfig:
+    """Load a robot's stack configuration file (:func:`parse_stack_config`)."""
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise MissionError(f"{path}: cannot read robot configuration: {exc.strerror}") from None
+    return parse_stack_config(data, str(path))

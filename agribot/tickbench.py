@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import py_trees
 from filterpy.kalman import KalmanFilter
 
 from agribot.mission import Mission
@@ -157,7 +156,7 @@ def measure_ticks(people: int, duration: float = 40.0, keep_records: bool = Fals
         if in_view >= people:
             records.append(row)
             locked_ticks += locked
-    py_trees.blackboard.Blackboard.clear()
+    runner.stack.release()  # this run's tree state only: other trees in the process keep theirs
     if not records:
         raise RuntimeError(f"the bench scenario never had {people} people in view")
     stages = []

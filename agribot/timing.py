@@ -5,8 +5,9 @@ All durations are seconds internally and milliseconds in the returned figures.
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -53,3 +54,17 @@ class Accumulator:
         """Seconds accumulated since the last ``take``; resets to zero."""
         total, self.total, self.calls = self.total, 0.0, 0
         return total
+
+
+@contextlib.contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """Run the block with torch on one intra-op thread (the robot's per-person batches; the
+    benches' "1 core" figures), restoring the thread count afterwards."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)

@@ -19,12 +19,12 @@ from py_trees.common import Access, Status
 from agribot.config.robot import Authority, Following, Navigation, Safety
 from agribot.control.follow import follow_distance_goal
 from agribot.core import frames
-from agribot.core.contracts import Decision, Goal, Snapshot
+from agribot.core.contracts import Goal, Snapshot
 from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
 from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
+from behaviours.arbitration import ArbiterState, NavReport, arbitrate
 from behaviours.facing import Facing, sweep_blocked, turn_rate, worker_bearing
-from behaviours.transitions import next_mode
 
 #: ``planner(start_xy, goal_xy, avoid=people_xy) -> path (N, 2) | None`` (world [m]); a planner
 #: may set ``last_failure`` (str) to say why it found nothing (agribot.navigation.planner).
@@ -71,24 +71,10 @@ def _client(behaviour: py_trees.behaviour.Behaviour, read: tuple[str, ...], writ
 
 
 class ModeArbiter(py_trees.behaviour.Behaviour):
-    """Applies this tick's commands to the mode: authority, locking and the transition table.
-
-    Who is obeyed (README "Who the robot obeys"):
-    - the emergency stop from anyone in view, in every mode, locked or not (stopping is always
-      safe); every other command only from the locked worker;
-    - while nobody is locked, ``lock`` locks the person who waved -- except while the robot is
-      away on the errand of a worker it lost (navigate, return: it keeps her goal, no new lock
-      while it moves), and, after a worker was lost, only as ``authority`` allows (``takeover``,
-      ``takeover_after``); the lost worker herself (``Snapshot.owner_tracks``) may always lock again;
-    - a locked track whose identity evidence no longer matches the worker who locked
-      (``Snapshot.identity_doubt``) is released: the robot holds and waits for a new lock gesture;
-    - when the locked worker is out of sight and exactly one other track in view looks like her
-      where she could have walked (``Snapshot.owner_tracks``), the lock moves to that track
-      (re-identification: a split track or her return keeps her lock and the mode); her lock is
-      kept ``authority.reacquire_within`` seconds after her track is gone (the robot holds:
-      there is no one to follow), and only then released as lost.
-    Every command is recorded as a :class:`Decision`.
-    """
+    """Applies this tick's events and commands to the mode: the pure
+    :func:`behaviours.arbitration.arbitrate` on the tables of :mod:`behaviours.transitions`
+    (who is obeyed: that module's docstring). Reads the snapshot and the navigation
+    behaviour's status, writes mode, lock, navigation start and this tick's decisions."""
 
     def __init__(self, name: str = "ModeArbiter", authority: Authority | None = None,
                  namespace: str = keys.NAMESPACE) -> None:  # fmt: skip
@@ -104,97 +90,15 @@ class ModeArbiter(py_trees.behaviour.Behaviour):
         self.missing_since: float | None = None  # [s] since when the locked worker's track is gone
 
     def update(self) -> Status:
-        snap: Snapshot = self.bb.snapshot
-        mode: Mode = self.bb.mode
-        locked: int | None = self.bb.locked_id
-        nav_start = self.bb.nav_start
-        decisions: list[Decision] = []
-
-        def record(track: int, command: str, gesture: str, ok: bool, why: str, after: Mode) -> None:
-            decisions.append(Decision(snap.t, track, command, gesture, ok, why, mode, after))
-
-        if mode is Mode.ESTOP and snap.operator_reset:
-            record(-1, "reset", "", True, "operator reset the emergency stop", Mode.IDLE)
-            mode, locked, self.vacated_at = Mode.IDLE, None, None
-        lost = None
-        if locked is not None and snap.person(locked) is None and len(snap.owner_tracks) == 1:
-            new = next(iter(snap.owner_tracks))  # she is on another track now (re-identified)
-            record(new, "reacquire", "", True, f"locked worker re-identified on track {new} (was {locked})", mode)
-            locked, self.missing_since = new, None
-        if locked is not None and locked in snap.known_tracks:
-            self.missing_since = None
-        elif locked is not None:  # her track is gone: hold her lock a while, she may be re-identified
-            self.missing_since = snap.t if self.missing_since is None else self.missing_since
-            if snap.t - self.missing_since >= self.authority.reacquire_within - 1e-9:
-                lost = "locked worker lost"
-        if lost is None and locked is not None and snap.identity_doubt is not None:
-            lost = f"identity doubt: {snap.identity_doubt}; waiting for a new lock gesture"
-        if lost is not None:
-            assert locked is not None
-            after = mode if mode in (Mode.NAVIGATE, Mode.RETURN, Mode.ESTOP) else Mode.IDLE
-            record(locked, "release", "", True, lost, after)
-            mode, locked, self.vacated_at, self.missing_since = after, None, snap.t, None
-        status = self.bb.get(keys.NAV_STATUS) if self.bb.exists(keys.NAV_STATUS) else ""
-        if mode in (Mode.NAVIGATE, Mode.RETURN) and status in ("arrived", "unreachable"):
-            after = Mode.LOCKED if locked is not None else Mode.IDLE
-            reason = self.bb.get(keys.NAV_REASON) if self.bb.exists(keys.NAV_REASON) else ""
-            detail = f": {reason}" if status == "unreachable" and reason else ""
-            record(-1, status, "", True, f"navigation {status}{detail}", after)
-            mode = after
-
-        for cmd in sorted(snap.commands, key=lambda c: c.command != "emergency_stop"):
-            before = mode
-            if mode is Mode.ESTOP:
-                why, ok = "emergency stop is latched", False
-            elif cmd.command == "emergency_stop":
-                mode, ok = Mode.ESTOP, True
-                who = "the locked worker" if cmd.track_id == locked else f"track {cmd.track_id} (anyone may stop)"
-                why = f"{cmd.gesture} from {who}"
-            elif locked is None:
-                if cmd.command == "lock":
-                    why = self._lock_refused(snap, mode, cmd.track_id)
-                    ok = why is None
-                    if ok:
-                        locked, mode, self.vacated_at = cmd.track_id, Mode.LOCKED, None
-                        why = f"locked onto track {cmd.track_id}"
-                else:
-                    why, ok = "nobody is locked", False
-            elif cmd.track_id != locked:
-                why, ok = f"track {cmd.track_id} is not the locked worker ({locked})", False
-            else:
-                new = next_mode(mode, cmd.command)
-                if new is Mode.RETURN and nav_start is None:
-                    new, why = None, "no navigation start recorded yet"
-                elif new is Mode.NAVIGATE and snap.target_site is None:
-                    new, why = None, "the mission has no site to navigate to"
-                else:
-                    why = f"{cmd.command} has no effect in {mode.value}"
-                ok = new is not None
-                if new is not None:
-                    if new is Mode.NAVIGATE and nav_start is None:
-                        nav_start = (snap.pose[0], snap.pose[1])
-                    if new is Mode.IDLE:
-                        locked, self.vacated_at = None, None
-                    mode, why = new, f"{cmd.gesture} from the locked worker"
-            decisions.append(Decision(snap.t, cmd.track_id, cmd.command, cmd.gesture, ok, str(why),
-                                      before, mode))  # fmt: skip
-        self.bb.mode, self.bb.locked_id, self.bb.nav_start = mode, locked, nav_start
-        self.bb.decisions = decisions
+        bb = self.bb
+        state = ArbiterState(bb.mode, bb.locked_id, bb.nav_start, self.vacated_at, self.missing_since)
+        nav = NavReport(bb.get(keys.NAV_STATUS) if bb.exists(keys.NAV_STATUS) else "",
+                        bb.get(keys.NAV_REASON) if bb.exists(keys.NAV_REASON) else "")  # fmt: skip
+        state, decisions = arbitrate(state, bb.snapshot, nav, self.authority)
+        bb.mode, bb.locked_id, bb.nav_start = state.mode, state.locked, state.nav_start
+        self.vacated_at, self.missing_since = state.vacated_at, state.missing_since
+        bb.decisions = decisions
         return Status.SUCCESS
-
-    def _lock_refused(self, snap: Snapshot, mode: Mode, track_id: int) -> str | None:
-        """Why a lock from ``track_id`` while nobody is locked is refused, or None."""
-        if mode in (Mode.NAVIGATE, Mode.RETURN):
-            return f"the robot is on its worker's errand ({mode.value}): lock once it has stopped"
-        if self.vacated_at is None or track_id in snap.owner_tracks:
-            return None
-        a = self.authority
-        if not a.takeover:
-            return "takeover is off: only the worker who was locked may lock again"
-        wait = self.vacated_at + a.takeover_after - snap.t
-        if wait > 1e-9:
-            return f"another person may take over {a.takeover_after:g} s after the worker was lost ({wait:.1f} s left)"
-        return None
 
 
 class Halt(py_trees.behaviour.Behaviour):

@@ -1,12 +1,23 @@
 """The tree factory: agribot's mode machine as one py_trees tree.
 
-Shape (style.md: Nav2 follow_point, py_trees tutorial two): the arbiter applies this
-tick's commands, then a ``Selector(memory=False)`` ordered by priority -- emergency stop
-first -- picks the one mode action that writes the goal. A higher-priority mode pre-empts
-and terminates a running one on the very tick it becomes active.
+Shape: ``Sequence(ModeArbiter, Selector(guarded mode actions..., HaltIdle))``. The arbiter
+decides the mode first (:func:`behaviours.arbitration.arbitrate` on the transition tables:
+the emergency stop before every other command, the e-stop latch, who may command); the
+selector then runs the one action whose guard ("the mode is M", re-checked every tick)
+holds. The guards are mutually exclusive -- py_trees' ``either_or`` idiom, written as
+``EternalGuard`` s under a ``Selector(memory=False)`` -- so the selector's order decides
+nothing: pre-emption is the arbiter's. When the arbiter changes the mode, the action of the
+mode left is terminated on that same tick (its guard fails and stops it, or the selector
+stops it when an earlier child runs) and the new mode's action starts at once; an action
+that was not running is initialised afresh. Modes without an action halt (``HaltIdle``).
+
+Adding a mode: a :class:`~agribot.core.vocabulary.Mode` member, its rows in
+:mod:`behaviours.transitions` and its behaviour in :data:`MODE_ACTIONS` (README "Adding a mode").
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import py_trees
 
@@ -32,20 +43,30 @@ def _mode(mode: Mode, action: py_trees.behaviour.Behaviour, namespace: str) -> p
     return py_trees.decorators.EternalGuard(mode.value, action, condition=lambda: bb.mode is mode)
 
 
+def _follow_or_halt(config: TreeConfig) -> py_trees.behaviour.Behaviour:
+    """Follow the locked worker; while her target is lost, halt (RUNNING: following goes on)."""
+    halt = Halt("target lost", name="HaltTargetLost", namespace=config.namespace, status=py_trees.common.Status.RUNNING)
+    return py_trees.composites.Selector("FollowOrHalt", memory=False, children=[FollowTarget(config), halt])
+
+
+#: The action of each mode: (mode, factory of its behaviour from the tree's config). One entry a
+#: mode; the order is only the order of the selector's children (the guards exclude each other).
+MODE_ACTIONS: list[tuple[Mode, Callable[[TreeConfig], py_trees.behaviour.Behaviour]]] = [
+    (Mode.ESTOP, EmergencyRetreat),
+    (Mode.NAVIGATE, lambda c: NavigateTo("site", c)),
+    (Mode.RETURN, lambda c: NavigateTo("nav_start", c)),
+    (Mode.FOLLOW, _follow_or_halt),
+    (Mode.PAUSE, lambda c: HoldForWorker(c, "following paused", name="HoldPaused")),
+    (Mode.LOCKED, HoldForWorker),
+]
+
+
 def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviour:
     """The root behaviour of the mode machine."""
     config = config or TreeConfig()
     ns = config.namespace
-    follow = py_trees.composites.Selector("FollowOrHalt", memory=False, children=[
-        FollowTarget(config),
-        Halt("target lost", name="HaltTargetLost", namespace=ns, status=py_trees.common.Status.RUNNING)])  # fmt: skip
     modes = py_trees.composites.Selector("Modes", memory=False, children=[
-        _mode(Mode.ESTOP, EmergencyRetreat(config), ns),
-        _mode(Mode.NAVIGATE, NavigateTo("site", config), ns),
-        _mode(Mode.RETURN, NavigateTo("nav_start", config), ns),
-        _mode(Mode.FOLLOW, follow, ns),
-        _mode(Mode.PAUSE, HoldForWorker(config, "following paused", name="HoldPaused"), ns),
-        _mode(Mode.LOCKED, HoldForWorker(config), ns),
+        *(_mode(mode, action(config), ns) for mode, action in MODE_ACTIONS),
         Halt("nobody locked", name="HaltIdle", namespace=ns),
     ])  # fmt: skip
     arbiter = ModeArbiter(authority=config.authority, namespace=ns)

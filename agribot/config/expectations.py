@@ -12,9 +12,10 @@ from pydantic import (
 )
 
 from agribot.config.schema import MAX_DURATION, MAX_STEP, Bool, Finite, Fraction, Int, Strict, Time
+from agribot.core.vocabulary import Mode
 
-#: The behaviour tree's modes (:class:`agribot.core.vocabulary.Mode` values; a test keeps them equal).
-ModeName = Literal["idle", "locked", "follow", "pause", "navigate", "return", "emergency_stop"]
+#: The behaviour tree's modes: the values of :class:`agribot.core.vocabulary.Mode`.
+ModeName = Literal[tuple(m.value for m in Mode)]  # type: ignore[valid-type]
 MODES: tuple[str, ...] = get_args(ModeName)
 
 # --------------------------------------------------------------------------- expectations

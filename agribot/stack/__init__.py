@@ -9,7 +9,8 @@ API for an adapter::
 
     from agribot.stack import RobotStack, SensorFrame, StackConfig, Detection, CameraImage, Odometry
 
-    stack = RobotStack(StackConfig.from_mission(mission))   # or mission.stack_config()
+    stack = RobotStack(load_stack_config("robot.yaml"))     # agribot.mission.load_stack_config: a
+    # mission file's robot/stack sections, no workers/expect/duration; or mission.stack_config()
     # a recording / live camera: RobotStack(config, pose_backend=backend, start_pose=(0, 0, 0))
     out = stack.step(SensorFrame(
         t=12.3,                                  # [s] robot clock, monotonic

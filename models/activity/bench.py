@@ -16,7 +16,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from agribot.recognisers.activity import DEFAULT_WEIGHTS, NeuralActivityRecogniser
-from agribot.timing import percentiles_ms, time_calls
+from agribot.timing import one_torch_thread, percentiles_ms, time_calls
 from models.activity.stgcn import STGCN, STGCNConfig
 from models.activity.synth import CLASSES, make_subjects, simulate_sequence
 
@@ -52,9 +52,7 @@ def time_forward(model: STGCN, repeats: int) -> list[float]:
 def measure(repeats: int = 300) -> list[dict]:
     """Bench rows: ``stage``, ``p50_ms``, ``p99_ms``, optional ``target_ms``, ``seed_ms``, ``gflop``
     and ``gflops`` (achieved GFLOP/s of a network forward)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_torch_thread():
         frames = simulate_sequence(make_subjects([900])[0], np.random.default_rng(0), cycles=1).frames
         rec = NeuralActivityRecogniser.from_file(DEFAULT_WEIGHTS)
         shipped_gflop = forward_gflop(rec.model)  # type: ignore[arg-type]
@@ -77,8 +75,6 @@ def measure(repeats: int = 300) -> list[dict]:
                       f"{ref_gflop / shipped_gflop:.1f}x FLOP (target >= 7x)", "p50_ms": p50, "p99_ms": p99,
              "target_ms": r50 / 7.0, "speedup": r50 / p50},
         ]  # fmt: skip
-    finally:
-        torch.set_num_threads(threads)
 
 
 if __name__ == "__main__":

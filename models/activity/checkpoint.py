@@ -7,6 +7,7 @@ from pathlib import Path
 import torch
 
 from models.activity.stgcn import STGCN, STGCNConfig
+from models.checkpoint_io import read_checkpoint
 
 FORMAT = "agribot-activity-stgcn/1"
 
@@ -37,15 +38,7 @@ def load_checkpoint(path: Path | str, classes: tuple[str, ...] | None = None) ->
     this format, or its class list differs from ``classes``.
     """
     path = Path(path)
-    if not path.is_file():
-        raise WeightsError(f"activity weights {path}: file not found (train with "
-                           "`agribot train activity --ship`)")  # fmt: skip
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises many types for corrupt files
-        raise WeightsError(f"activity weights {path}: cannot be read ({exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        raise WeightsError(f"activity weights {path}: not an {FORMAT} checkpoint")
+    ckpt = read_checkpoint(path, FORMAT, "activity weights", WeightsError, "train with `agribot train activity --ship`")
     if classes is not None and tuple(ckpt.get("classes", ())) != tuple(classes):
         raise WeightsError(
             f"activity weights {path}: classes {ckpt.get('classes')} do not match the expected {list(classes)}"

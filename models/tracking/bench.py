@@ -12,11 +12,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import torch
 
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import FusionConfig, LowerLimbFuser
-from agribot.timing import percentiles_ms
+from agribot.timing import one_torch_thread, percentiles_ms
 from models.tracking.predictor import DEFAULT_WEIGHTS, STSGCNPredictor
 from models.tracking.stsgcn import NumpySTSGCN, normalise
 from models.tracking.synth import perceive, simulate_walk
@@ -39,9 +38,7 @@ def forward_flops(net: NumpySTSGCN) -> int:
 
 def measure(repeats: int = 600, weights: str | None = None) -> list[dict]:
     """Bench rows: ``stage``, ``p50_ms``, ``p99_ms``, optional ``target_ms``, ``seed_ms``."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with one_torch_thread():
         predictor = STSGCNPredictor.from_file(weights or DEFAULT_WEIGHTS)
         rng = np.random.default_rng(0)
         walk = simulate_walk("turns", rng, 30.0, follow=2.0, static_robot=False)
@@ -68,8 +65,6 @@ def measure(repeats: int = 600, weights: str | None = None) -> list[dict]:
             {"stage": "tracking prediction + fusion per person per tick (1 core)", "p50_ms": s50, "p99_ms": s99,
              "target_ms": TARGET_MS, "seed_ms": SEED_MS},
         ]  # fmt: skip
-    finally:
-        torch.set_num_threads(threads)
 
 
 if __name__ == "__main__":

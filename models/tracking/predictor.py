@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from models.checkpoint_io import read_checkpoint
 from models.tracking.stsgcn import STSGCN, NumpySTSGCN, STSGCNConfig, denormalise, normalise
 
 FORMAT = "agribot-tracking-stsgcn/1"
@@ -32,14 +33,7 @@ def save_checkpoint(model: STSGCN, path: Path, meta: dict) -> None:
 def load_checkpoint(path: Path | str) -> tuple[STSGCN, dict]:
     """Load an eval-mode :class:`STSGCN`; raise :class:`WeightsError` naming the file."""
     path = Path(path)
-    if not path.is_file():
-        raise WeightsError(f"tracking weights {path}: file not found (train with `agribot train tracking`)")
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises many types for corrupt files
-        raise WeightsError(f"tracking weights {path}: cannot be read ({exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        raise WeightsError(f"tracking weights {path}: not an {FORMAT} checkpoint")
+    ckpt = read_checkpoint(path, FORMAT, "tracking weights", WeightsError, "train with `agribot train tracking`")
     try:
         model = STSGCN(STSGCNConfig.from_dict(ckpt["config"]))
         model.load_state_dict(ckpt["state_dict"])
