@@ -141,6 +141,7 @@ class MissionRunner:
                             self._dt_last), gnss=r.gnss, proximity=r.proximity, camera_fresh=r.camera_fresh,
                             operator_reset=reset, dt=self.dt)  # fmt: skip
         out = self.stack.step(frame)
+        clock.lap("stack")  # the stack's own stages are in out.times
         safe = out.command
         self.recorder.tick(out.snapshot, out.mode, out.goal, list(out.decisions), out.locked, safe, self.tracker)
         self.recorder.nav_start = self.stack.nav_start

@@ -99,7 +99,7 @@ def _swap_run(swap_at: float | None) -> list:  # type: ignore[type-arg]
     from agribot.core.contracts import CommandEvent, Snapshot
     from agribot.navigation.localisation import PoseEstimate
     from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
-    from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
+    from agribot.stack.glue import follow_lock_owner, identity_evidence, people_in_view
     from behaviours.keys import tree_namespace
     from behaviours.modes import TreeConfig
     from behaviours.tree import create_tree, snapshot_writer, tree_reader
@@ -160,7 +160,7 @@ def _reid_run(gap_s: float, reappear: tuple[float, float], desc: np.ndarray) -> 
     from agribot.core.contracts import CommandEvent, Snapshot
     from agribot.navigation.localisation import PoseEstimate
     from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
-    from agribot.wiring import follow_lock_owner, identity_evidence, people_in_view
+    from agribot.stack.glue import follow_lock_owner, identity_evidence, people_in_view
     from behaviours.keys import tree_namespace
     from behaviours.modes import TreeConfig
     from behaviours.tree import create_tree, snapshot_writer, tree_reader
