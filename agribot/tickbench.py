@@ -16,13 +16,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import py_trees
 from filterpy.kalman import KalmanFilter
 
 from agribot.mission import Mission
 from agribot.runtime import MissionRunner, TickTimes
+from agribot.stack.glue import SEEN_RECENTLY
 from agribot.timing import Accumulator, percentiles_ms
-from agribot.wiring import SEEN_RECENTLY
 
 SEED_TICK_MS = 95.8  # seed 000 §IV-A: whole pipeline per frame (laptop GPU), 93.4 ms of it recognition
 SEED_PREDICTION_MS = 31.1  # seed 001: 29-33 ms prediction per frame (RTX 4090)
@@ -157,7 +156,7 @@ def measure_ticks(people: int, duration: float = 40.0, keep_records: bool = Fals
         if in_view >= people:
             records.append(row)
             locked_ticks += locked
-    py_trees.blackboard.Blackboard.clear()
+    runner.stack.release()  # this run's tree state only: other trees in the process keep theirs
     if not records:
         raise RuntimeError(f"the bench scenario never had {people} people in view")
     stages = []
