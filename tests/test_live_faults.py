@@ -123,6 +123,7 @@ def test_sigterm_stops_the_robot_and_exits_3(wave: tuple, tmp_path: Path) -> Non
             sent = time.monotonic()
             proc.send_signal(signal.SIGTERM)
             zero = first_zero_after(robot, sent)
+            print(f"\nSIGTERM: first zero {zero} s after the signal")  # pytest -s shows it
             assert zero is not None and zero <= 0.1 + TEST_STALE
             code = proc.wait(timeout=30)
         finally:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import itertools
 import math
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -173,4 +172,4 @@ def test_output_never_sends_a_command_once_a_fault_is_active() -> None:
     assert out.command(0.3, 0.0)
     out.close()
     assert sent[-1] == (0.0, 0.0) and not out.command(0.5, 0.0) and sent[-1] == (0.0, 0.0)
-    assert time.monotonic() >= (out.stats.last_zero or 0.0)
+    assert out.stats.passed == 2 and out.stats.zeros == 3

@@ -142,6 +142,8 @@ def followed(wave: tuple[list, list], tmp_path_factory: pytest.TempPathFactory) 
                 robot2.close()
             found["summary"] = running.node.summary()
         watcher.close()
+    delays = {k: found[k] for k in ("odom_zero", "camera_zero", "slow_zero", "loss_zero")}
+    print(f"\nwatchdog: first zero after the fault [s] (limit 0.3 + 0.1): {delays}")  # pytest -s shows it
     found["events"] = _events(out)
     return found
 

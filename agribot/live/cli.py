@@ -28,6 +28,10 @@ from agribot.live.session import SessionOptions
 console = Console()
 errors = Console(stderr=True, soft_wrap=True, highlight=False)
 
+#: yolo-onnx input side [px] for live runs: yolo11n-pose took 44 / 51 ms (p50 / p99) at 320 px on one
+#: thread here, 60 / 103 ms at 416 and 129 / 177 ms at 640 (agribot live --bench; README "Live robot").
+LIVE_POSE_SIZE = 320
+
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="agribot live", description=__doc__.splitlines()[0])
@@ -38,7 +42,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=("peer", "client"), default="peer", help="Zenoh mode (default peer)")
     p.add_argument("--pose", default="yolo-onnx", help="pose backend (default yolo-onnx: several people)")
     p.add_argument("--pose-model", help="model file of the pose backend (yolo-onnx: a YOLOv8/11-pose .onnx)")
-    p.add_argument("--pose-size", type=int, help="pose input side [px] for a dynamic-shape model (e.g. 416)")
+    p.add_argument("--pose-size", type=int, help=f"yolo-onnx input side [px] of a dynamic-shape model (default "
+                   f"{LIVE_POSE_SIZE}: the size whose p99 fits a 10 Hz tick on this 2-core CPU)")  # fmt: skip
     p.add_argument("--pose-threads", type=int, help="pose backend threads (default 1)")
     p.add_argument("--pose-plugin", action="append", default=[], help="import MODULE first (it may register "
                    "pose backends)")  # fmt: skip
@@ -54,8 +59,9 @@ def pose_options(args: argparse.Namespace) -> dict[str, Any]:
     opts: dict[str, Any] = {}
     if args.pose_model:
         opts["model"] = args.pose_model
-    if args.pose_size:
-        opts["input_size"] = (args.pose_size, args.pose_size)
+    size = args.pose_size or (LIVE_POSE_SIZE if args.pose == "yolo-onnx" else None)
+    if size:
+        opts["input_size"] = (size, size)
     if args.pose_threads:
         opts["threads"] = args.pose_threads
     return opts

@@ -62,7 +62,7 @@ def percentiles(values: Sequence[float]) -> dict[str, float | None]:
     return {"p50_ms": round(p50, 3), "p99_ms": round(p99, 3), "n": len(values)}
 
 
-class EventLog:
+class EventsFile:
     """events.jsonl, one JSON object per line, appended and flushed as it happens (a live run
     may be killed at any moment: every line written so far stays readable)."""
 
@@ -122,7 +122,7 @@ class LiveNode:
         self.clock = clock
         self.started = clock()
         self.stats = LiveStats()
-        self.events = EventLog(out / "events.jsonl" if out is not None else None)
+        self.events = EventsFile(out / "events.jsonl" if out is not None else None)
         latch_path = config.latch_file or (str(out / "estop.latch") if out is not None else None)
         self.latch = EStopLatch(latch_path) if latch_path else None
         key = self.key
