@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -106,3 +107,34 @@ def test_a_ros2_bag_with_odometry_gives_each_frame_the_robots_pose(tmp_path: Pat
         assert f.pose is not None
         assert math.isclose(f.pose[0], 0.5 * t_abs, abs_tol=1e-6)  # interpolated between odometry stamps
         assert math.isclose(f.pose[2], 0.2 * t_abs, abs_tol=1e-6)
+
+
+def _still_frames(n: int, pose_of: Any) -> list[Frame]:
+    return [Frame(t=i * 0.1, index=i, color=indexed_frame(i), pose=pose_of(i)) for i in range(n)]
+
+
+def test_gnss_fixes_correct_the_odometry_pose_when_fusion_is_on() -> None:
+    from agribot.core.geodesy import LocalFrame
+    from agribot.live.brain import StackBrain
+    from agribot.live.messages import Fix
+
+    mission = driving_mission()
+    origin = mission.world.origin
+    lat, lon = LocalFrame(origin.lat, origin.lon).to_geodetic(2.0, 1.0)  # the receiver says (2, 1) m east-north
+    fix = Fix(0, lat, lon, 0.0, True)
+    odometry_only = StackBrain(mission)
+    fused = StackBrain(mission, localisation="odometry_gnss")
+    for f in _still_frames(15, lambda i: (0.0, 0.0, 0.0)):  # odometry: standing at its origin
+        a = odometry_only.step(f, [], False, fix)
+        b = fused.step(f, [], False, fix)
+    assert a.pose == (0.0, 0.0, 0.0)  # fixes are not used without fusion
+    assert math.hypot(b.pose[0] - 2.0, b.pose[1] - 1.0) < 0.1  # the filter took the receiver's position
+
+
+def test_fused_odometry_turns_the_odom_frame_into_east_north() -> None:
+    from agribot.live.brain import StackBrain
+
+    brain = StackBrain(driving_mission(), localisation="odometry_gnss", odom_heading_deg=90.0)  # odom x = north
+    for f in _still_frames(11, lambda i: (0.05 * i, 0.0, 0.0)):  # 0.5 m/s along odom x for 1 s
+        out = brain.step(f, [], False)
+    assert abs(out.pose[0]) < 0.02 and abs(out.pose[1] - 0.5) < 0.02 and abs(out.pose[2] - math.pi / 2) < 1e-6

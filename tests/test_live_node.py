@@ -34,6 +34,7 @@ from live_helpers import (
 from replay_fakes import simulated_people
 
 from agribot.live.brain import BrainStep, StackBrain
+from agribot.live.messages import Fix
 from agribot.live.robot_peer import RobotPeer
 from agribot.live.session import SessionOptions, open_session
 from agribot.pose.base import PoseDetection
@@ -60,10 +61,11 @@ class FaultyBrain:
     def __init__(self, brain: StackBrain) -> None:
         self.brain, self.armed = brain, False
 
-    def step(self, frame: Frame, detections: list[PoseDetection], operator_reset: bool) -> BrainStep:
+    def step(self, frame: Frame, detections: list[PoseDetection], operator_reset: bool,
+             fix: Fix | None = None) -> BrainStep:  # fmt: skip
         if self.armed:
             raise RuntimeError("injected fault in the tick")
-        return self.brain.step(frame, detections, operator_reset)
+        return self.brain.step(frame, detections, operator_reset, fix)
 
 
 @pytest.fixture(scope="module")

@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     options = SessionOptions(mode=args.mode, connect=tuple(args.connect), listen=tuple(args.listen),
                              config_file=args.zenoh_config)  # fmt: skip
-    brain = StackBrain(mission)
+    brain = StackBrain(mission, localisation=live.localisation, odom_heading_deg=live.odom_heading_deg)
     try:
         session = open_session(options)
     except Exception as exc:  # zenoh raises ZError for a bad endpoint or config

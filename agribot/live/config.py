@@ -23,6 +23,8 @@ live:
   tick_overrun: 0.5                              # [s] a tick or a pose frame still running this long: stopped
   watchdog_period: 0.02                          # [s] how often the watchdog looks
   depth_tolerance: 0.02                          # [s] colour/depth stamps paired within this
+  localisation: odometry                         # odometry | odometry_gnss (the stack's Kalman filter fuses /fix)
+  odom_heading_deg: 0.0                          # odometry_gnss: the odom frame's x axis, degrees CCW from east
   camera: {height: 1.7, pitch_deg: 20, offset: [0.0, 0.0]}   # mounting; offset x forward, y left [m] (0 for now)
   latch_file: null                               # where the e-stop latch survives a restart (default: OUT/estop.latch)
 ```
@@ -111,6 +113,8 @@ class LiveConfig(_Strict):
     tick_overrun: Seconds = 0.5
     watchdog_period: Annotated[float, Field(ge=0.005, le=0.1, allow_inf_nan=False)] = 0.02
     depth_tolerance: Annotated[float, Field(ge=0.0, le=0.5, allow_inf_nan=False)] = 0.02
+    localisation: Literal["odometry", "odometry_gnss"] = "odometry"
+    odom_heading_deg: Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)] = 0.0
     camera: Mounting = Mounting()
     latch_file: str | None = None
 

@@ -135,6 +135,7 @@ class LiveNode:
         self.images: Latest[bytes] = Latest()
         self.odom_box: Latest[PlanarPose] = Latest()
         self.fix: Fix | None = None
+        self._fix_new = False  # a fix arrived since the last step
         self._fix_arrived: float | None = None
         self._intrinsics: Intrinsics | None = None
         self._odometry = OdometryTrack()
@@ -197,6 +198,7 @@ class LiveNode:
     def _on_fix(self, raw: bytes) -> None:
         self.fix = decode_navsatfix(raw)
         self._fix_arrived = self.clock()
+        self._fix_new = True
 
     def _on_reset(self, raw: bytes) -> None:
         if not decode_reset(raw, self.config.reset_type):
@@ -256,6 +258,7 @@ class LiveNode:
             "mode": None if last is None else last.mode,
             "locked_track": None if last is None else last.locked,
             "people": 0 if last is None else last.people,
+            "pose": None if last is None else [round(v, 4) for v in last.pose],
             "cmd": {"v": self.output.stats.last_sent[0], "w": self.output.stats.last_sent[1]},
             "decisions": decisions,
             "safety": [] if last is None else list(last.interventions),
@@ -285,7 +288,9 @@ class LiveNode:
         self._reset.clear()
         t0 = time.perf_counter()
         self.step_started = self.clock()
-        step = self.brain.step(p.frame, p.detections, reset)
+        fix = self.fix if self._fix_new else None
+        self._fix_new = False
+        step = self.brain.step(p.frame, p.detections, reset, fix)
         self.step_started = None
         self.stats.step.append(time.perf_counter() - t0)
         self.last = step
