@@ -190,7 +190,7 @@ def test_a_gesture_of_someone_not_locked_is_never_obeyed(followed: dict[str, Any
 
 
 def test_odometry_stopping_stops_the_robot_within_the_limit(followed: dict[str, Any]) -> None:
-    assert followed["odom_zero"] is not None and followed["odom_zero"] <= TEST_STALE + LIMIT
+    assert followed["odom_zero"] is not None and followed["odom_zero"] <= LIMIT
     assert "odometry stale" in followed["odom_state"]["faults"]
     assert followed["resumed"], "commands did not pass again once odometry came back"
 
