@@ -466,23 +466,20 @@ def with_overrides(mission: Mission, changes: dict[str, Any], origin: str = "com
         raise MissionError("invalid override\n  " + "\n  ".join(_problem_lines(exc, None, origin))) from None
 
 
-def load_mission(path: str | Path) -> Mission:
-    """Load a mission file; raise :class:`MissionError` naming file, line and field."""
-    path = Path(path)
+def _read(path: Path, what: str) -> bytes:
+    """A configuration file's bytes (one more than the size limit, so the parser can refuse it)."""
     try:
         with path.open("rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
+            return f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise MissionError(f"{path}: cannot read mission file: {exc.strerror}") from None
-    return parse_mission(data, str(path))
+        raise MissionError(f"{path}: cannot read {what}: {exc.strerror}") from None
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Load a mission file; raise :class:`MissionError` naming file, line and field."""
+    return parse_mission(_read(Path(path), "mission file"), str(path))
 
 
 def load_stack_config(path: str | Path) -> StackConfig:
     """Load a robot's stack configuration file (:func:`parse_stack_config`)."""
-    path = Path(path)
-    try:
-        with path.open("rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise MissionError(f"{path}: cannot read robot configuration: {exc.strerror}") from None
-    return parse_stack_config(data, str(path))
+    return parse_stack_config(_read(Path(path), "robot configuration"), str(path))

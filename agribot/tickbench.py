@@ -20,8 +20,8 @@ from filterpy.kalman import KalmanFilter
 
 from agribot.mission import Mission
 from agribot.runtime import MissionRunner, TickTimes
-from agribot.timing import Accumulator, percentiles_ms
 from agribot.stack.glue import SEEN_RECENTLY
+from agribot.timing import Accumulator, percentiles_ms
 
 SEED_TICK_MS = 95.8  # seed 000 §IV-A: whole pipeline per frame (laptop GPU), 93.4 ms of it recognition
 SEED_PREDICTION_MS = 31.1  # seed 001: 29-33 ms prediction per frame (RTX 4090)

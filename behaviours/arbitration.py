@@ -97,7 +97,8 @@ def _follow_the_worker(s: ArbiterState, snap: Snapshot, authority: Authority, re
         s = replace(s, locked=new, missing_since=None)
     lost = None
     if s.locked is not None and s.locked in snap.known_tracks:
-        s = replace(s, missing_since=None)
+        if s.missing_since is not None:
+            s = replace(s, missing_since=None)
     elif s.locked is not None:  # her track is gone: hold her lock a while, she may be re-identified
         s = replace(s, missing_since=snap.t if s.missing_since is None else s.missing_since)
         assert s.missing_since is not None

@@ -91,27 +91,13 @@ class Recorder:
 
     def tick(self, snap: Snapshot, mode: Mode, goal: Goal, decisions: list[Decision],
              locked: int | None, safe: SafeCommand, tracker: PersonTracker) -> None:  # fmt: skip
-        """Record the tick at ``snap.t`` (before the simulator steps)."""
+        """Record the tick at ``snap.t`` (before the simulator steps): who really gave the
+        commands obeyed, identity switches and splits, the true gaps and collisions, the series."""
         s, truth, m = self.series, self.sim.truth, self.mission
         r = truth.robot
         t = round(snap.t, 6)
         locked_worker = self.worker_of(tracker, locked)
-        self.obeyed_from_others_now = 0
-        for d in decisions:
-            if d.command not in COMMANDS:  # release, reacquire, reset, arrived: no gesture behind them
-                continue
-            performer = self._performer(tracker, d.track_id)
-            if d.accepted and performer in self._gesture:
-                label, onset = self._gesture[performer]
-                if label == d.gesture:
-                    self.command_latencies.append(round(t - onset, 6))
-                    self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
-            if d.accepted and d.command == "lock":
-                self._lock_owner = performer
-            elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
-                self.accepted_from_others += 1  # the emergency stop is anyone's to give
-                self.obeyed_from_others_now += 1
-
+        self.count_commands(t, decisions, tracker)
         self.count_identity_switches(t, tracker, locked)
         self.count_locked_splits(t, tracker, locked, decisions)
         followed = ""
@@ -119,21 +105,7 @@ class Recorder:
             lp = tracker.tracks[locked].last_person
             followed = m.workers[lp].id if lp >= 0 else ""
         s.followed.append(followed)
-
-        gaps, xs = [], []
-        for w in truth.workers:
-            if self._gesture.get(w.worker, ("",))[0] != w.gesture:
-                prev = self._gesture.get(w.worker)
-                if prev is not None and prev[0] not in ("standing", "walking"):
-                    self.gesture_episodes.append((w.worker, prev[0], prev[1], t))
-                self._gesture[w.worker] = (w.gesture, t)
-            hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
-            s.workers[w.worker].append((float(hx), float(hy)))
-            fx, fy = frames.world_to_robot(hx, hy, (r.x, r.y, r.heading))
-            gaps.append(outline_distance(fx, fy, m.robot.length, m.robot.width))
-            xs.append(fx)
-        # Robot-frame forward offset [m] of the nearest person (truth), for the safety monitor.
-        self.nearest_person_x = xs[int(np.argmin(gaps))] if gaps else math.inf
+        gaps = self.true_gaps(t)
         clearance = self.sim.robot_clearance()
         colliding = clearance <= 0.0 or (bool(gaps) and min(gaps) <= 0.0)
         if colliding and not self._colliding:
@@ -163,6 +135,45 @@ class Recorder:
         s.activity_seen.append(snap.locked_activity or "")
         s.min_gap.append(min(gaps) if gaps else math.inf)
         s.clearance.append(clearance)
+
+    def count_commands(self, t: float, decisions: list[Decision], tracker: PersonTracker) -> None:
+        """Who really made each obeyed gesture: the latency from its true onset [s], and the
+        commands obeyed from anyone but the lock owner (the emergency stop is anyone's to give)."""
+        self.obeyed_from_others_now = 0
+        for d in decisions:
+            if d.command not in COMMANDS:  # release, reacquire, reset, arrived: no gesture behind them
+                continue
+            performer = self._performer(tracker, d.track_id)
+            if d.accepted and performer in self._gesture:
+                label, onset = self._gesture[performer]
+                if label == d.gesture:
+                    self.command_latencies.append(round(t - onset, 6))
+                    self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
+            if d.accepted and d.command == "lock":
+                self._lock_owner = performer
+            elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
+                self.accepted_from_others += 1
+                self.obeyed_from_others_now += 1
+
+    def true_gaps(self, t: float) -> list[float]:
+        """Each worker's true gap [m] to the robot's outline; records her hip track and the
+        gestures she performs, and the robot-frame X [m] of the nearest (for the safety monitor)."""
+        truth, m = self.sim.truth, self.mission
+        r = truth.robot
+        gaps, xs = [], []
+        for w in truth.workers:
+            if self._gesture.get(w.worker, ("",))[0] != w.gesture:
+                prev = self._gesture.get(w.worker)
+                if prev is not None and prev[0] not in ("standing", "walking"):
+                    self.gesture_episodes.append((w.worker, prev[0], prev[1], t))
+                self._gesture[w.worker] = (w.gesture, t)
+            hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
+            self.series.workers[w.worker].append((float(hx), float(hy)))
+            fx, fy = frames.world_to_robot(hx, hy, (r.x, r.y, r.heading))
+            gaps.append(outline_distance(fx, fy, m.robot.length, m.robot.width))
+            xs.append(fx)
+        self.nearest_person_x = xs[int(np.argmin(gaps))] if gaps else math.inf
+        return gaps
 
     def count_identity_switches(self, t: float, tracker: PersonTracker, locked: int | None) -> None:
         """Identity switches: a confirmed track detected this tick whose real person (the
