@@ -92,7 +92,11 @@ def test_estop_latch_outlives_a_restart_and_only_the_operator_reset_clears_it(wa
         robot.reset(True)  # the operator's deliberate reset
         assert play_until(robot, script, moving(robot), timeout=5.0), "commands did not pass after the reset"
         assert not (tmp_path / "estop.latch").exists()
-        assert second.stop() == 0
+        stopped_at = time.monotonic()
+        assert second.stop() == 0  # a normal stop while the robot is driven: zero goes out last
+        time.sleep(0.3)
+        after = robot.commands_since(stopped_at)
+        assert after and (after[-1].v, after[-1].w) == (0.0, 0.0)
         robot.close()
     events = [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
     assert any(e["type"] == "command_accepted" and e["command"] == "emergency_stop" for e in events)
