@@ -114,7 +114,7 @@ def _mirror(v: Vec3 | None) -> Vec3 | None:
     return None if v is None else (v[0], -v[1], v[2])
 
 
-def _wave_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
+def wave_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     """A hand at or above the head swinging side to side at about 2 Hz (left side +y).
 
     ``style.reach`` moves the hand forward and down to about shoulder height (an arm held
@@ -126,7 +126,7 @@ def _wave_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     return ((0.12 + style.reach) * a, side, up)
 
 
-def _come_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
+def come_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     """Beckoning: the forearm swings up towards the body about the elbow at about 1.4 Hz.
 
     The upper arm points forward and down, the elbow stays in front of the trunk, and the
@@ -140,14 +140,14 @@ def _come_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     return (elbow[0] + d.forearm * math.cos(phi), elbow[1], elbow[2] + d.forearm * math.sin(phi))
 
 
-def _fist_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
+def fist_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     """Forearm raised in front and held still, fist at chest height (seed 002 Fig. 7b)."""
     a = d.arm_length
     jitter = style.tremor * _osc(t, 3.0, style)
     return (0.36 * a, 0.02 * a, -0.18 * a + style.hand_height + jitter)
 
 
-def _raise_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
+def raise_hand(t: float, style: GestureStyle, d: BodyDims) -> Vec3:
     """Hand lifted above shoulder level and held, no side-to-side swing."""
     a = d.arm_length
     lift = min(1.0, t / 0.35)  # the upward motion itself takes about a third of a second
@@ -171,39 +171,45 @@ def _both(motion: Callable[[float, GestureStyle, BodyDims], Vec3]) -> GestureMot
     return both
 
 
-register_gesture(GestureSpec("left_hand_wave", "lock", _left(_wave_hand),
+register_gesture(GestureSpec("left_hand_wave", "lock", _left(wave_hand),
                              "left hand waved side to side at or above the head"))
-register_gesture(GestureSpec("left_hand_raise", "unlock", _left(_raise_hand),
+register_gesture(GestureSpec("left_hand_raise", "unlock", _left(raise_hand),
                              "left hand lifted above shoulder level and held"))
-register_gesture(GestureSpec("left_hand_come", "follow", _left(_come_hand),
+register_gesture(GestureSpec("left_hand_come", "follow", _left(come_hand),
                              "left forearm beckoning towards the chest",
                              elbow_pole_left=(-0.3, 1.0, -1.0)))
-register_gesture(GestureSpec("left_fist", "pause", _left(_fist_hand),
+register_gesture(GestureSpec("left_fist", "pause", _left(fist_hand),
                              "left forearm raised in front and held still (fist)",
                              hand_shape="fist", elbow_pole_left=(-0.5, 0.4, -1.0)))
-register_gesture(GestureSpec("right_hand_wave", "navigate", _right(_wave_hand),
+register_gesture(GestureSpec("right_hand_wave", "navigate", _right(wave_hand),
                              "right hand waved side to side at or above the head"))
-register_gesture(GestureSpec("right_fist", "return", _right(_fist_hand),
+register_gesture(GestureSpec("right_fist", "return", _right(fist_hand),
                              "right forearm raised in front and held still (fist)",
                              hand_shape="fist", elbow_pole_right=(-0.5, -0.4, -1.0)))
-register_gesture(GestureSpec("both_hands_wave", "emergency_stop", _both(_wave_hand),
+register_gesture(GestureSpec("both_hands_wave", "emergency_stop", _both(wave_hand),
                              "both hands waved above the head"))
 register_gesture(GestureSpec("standing", None, None, "standing still, arms relaxed"))
 register_gesture(GestureSpec("walking", None, None, "walking, arms swinging"))
+#: The open-set class: any arm movement outside the vocabulary (throws, swipes, claps, pointing,
+#: stretching, picking, the right-hand mirrors of left-hand commands, ...). Its motions are a
+#: library of their own (:mod:`agribot.sim.nocommand`) plus real non-command motion in training.
+NON_COMMAND = "other"
+register_gesture(GestureSpec(NON_COMMAND, None, None, "an arm movement that is not a command"))
 
 #: Classes that carry no command: what a person does when not signalling.
-IDLE_CLASSES: frozenset[str] = frozenset({"standing", "walking"})
+IDLE_CLASSES: frozenset[str] = frozenset({"standing", "walking", NON_COMMAND})
 
 
 def gesture_posture(
-    name: str, t: float, style: GestureStyle, dims: BodyDims, envelope: float, base: Posture
+    name: str | GestureSpec, t: float, style: GestureStyle, dims: BodyDims, envelope: float, base: Posture
 ) -> Posture:
-    """The posture ``t`` seconds into gesture ``name`` blended over ``base``.
+    """The posture ``t`` seconds into gesture ``name`` (or an unregistered movement's spec,
+    such as a non-command motion) blended over ``base``.
 
     ``envelope`` in [0, 1] blends from the relaxed arm (0) to the full movement (1): the
     onset and release of a real gesture (idle -> movement -> idle).
     """
-    spec = gesture(name)
+    spec = name if isinstance(name, GestureSpec) else gesture(name)
     if spec.motion is None:
         return base
     left, right = spec.motion(t, style, dims)

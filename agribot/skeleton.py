@@ -3,6 +3,22 @@
 Contract (shared/design.md): one skeleton frame is a float array of shape ``(17, 4)`` holding
 ``x, y, z, confidence`` per joint in a named frame (camera or robot). A missing joint has
 confidence 0 and NaN coordinates, never a silent zero.
+
+Skeleton frame convention (the one place it is written down; the recognisers' docstrings
+point here):
+
+- **Robot frame** (what every recogniser takes): origin on the ground below the robot's
+  reference point, **x forward**, **y left**, **z up** from the ground, metres, right-handed.
+  A person 3 m in front of the robot has a pelvis near (3, 0, 0.9); her *left* shoulder (COCO
+  joint 5, the person's own left, whatever way she faces) is at y < 0 when she faces the robot.
+- **Camera frame** (pose estimators, before deprojection): OpenCV optical frame, x right,
+  y down, z along the optical axis, metres; :mod:`agribot.perception` turns it into the robot
+  frame with the camera's mounting (height, pitch, offset).
+- **Kinect camera frame** (the real recordings in ``shared/data``): x lateral, y up, z away
+  from the sensor; :func:`models.realdata.kinect_camera_to_robot` maps it (X = z, Y = x,
+  Z = y + sensor height).
+- Confidence in [0, 1]; joints below 0.5 count as missing for the gesture features.
+- Times are seconds; the recognisers sample windows at the 10 Hz tick.
 """
 
 from __future__ import annotations

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,10 +85,11 @@ def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:
         NeuralGestureRecogniser(far=FarHysteresis(6.0, 99))
 
 
-def test_calibration_keeps_detection_within_budget_and_is_deterministic() -> None:
+def test_calibration_keeps_detection_within_budget_and_is_deterministic(tmp_path: Path) -> None:
     model = load_model(DEFAULT_WEIGHTS)
-    a = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2)
-    b = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2)
+    no_real = tmp_path / "absent"  # synthetic calibration only (the real clips: test_gesture_real)
+    a = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2, real_root=no_real)
+    b = calibrate(model, seed=0, n_subjects=8, streams=1, seconds=20.0, clips=2, real_root=no_real)
     assert a == b
     cal = a["calibration"]
     assert len(cal["grid"]) == len(FAR_GRID_M) * len(FAR_AGREE_GRID) * len(MARGIN_GRID)

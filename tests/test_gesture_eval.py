@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agribot.mission import Perception
+from agribot.mission import CommandGate, Perception
 from agribot.recognisers.base import Estimate
 from models.gesture.baselines import BASELINES, flatten, make_baseline
 from models.gesture.evaluate import Gate, count_commands
@@ -99,9 +99,21 @@ def test_false_commands_are_counted_per_person_with_their_distance() -> None:
 
     r = false_command_rate(_WavesOnceAt10s(), minutes=0.5, seed=1, gate=CommandGate(), streams=2)  # type: ignore[arg-type]
     fired = r["fired"]
-    assert r["minutes"] == 3.0 and len(fired) == 6  # one per person: 3 kinds x 2 people
-    assert r["all"] == 10.0 * 6 / 3.0 and r["standing"] == r["walking"] == r["harvest"] == 20.0
-    assert sum(r["by_distance"].values()) == 6
-    assert sorted((kind, j) for kind, j, *_ in fired) == sorted((k, j) for k in ("standing", "walking", "harvest")
-                                                               for j in (0, 1))  # fmt: skip
+    kinds = ("standing", "walking", "harvest", "gesticulate")
+    assert r["minutes"] == 4.0 and len(fired) == 8  # one per person: 4 kinds x 2 people
+    assert r["all"] == 10.0 * 8 / 4.0 and all(r[k] == 20.0 for k in kinds)
+    assert sum(r["by_distance"].values()) == 8
+    assert sorted((kind, j) for kind, j, *_ in fired) == sorted((k, j) for k in kinds for j in (0, 1))
     assert all(10.2 <= t <= 10.6 and g == "left_hand_wave" and 0.5 < d < 12.0 for _, _, t, g, d in fired)
+
+
+def test_attempts_are_obeyed_only_when_the_command_fires_in_time() -> None:
+    from agribot.recognisers.gesture import NeuralGestureRecogniser
+    from models.gesture.evaluate import attempts_obeyed
+
+    rec = NeuralGestureRecogniser()
+    never = attempts_obeyed(rec, seed=0, attempts=1, gate=CommandGate(hold=10.0, emergency_hold=10.0))
+    assert never["min"] == 0.0 and never["wrong_command"] == 0.0
+    shipped = attempts_obeyed(rec, seed=0, attempts=2)
+    assert set(shipped) >= {"left_hand_wave", "both_hands_wave", "min", "wrong_command"}
+    assert shipped["min"] <= min(v for k, v in shipped.items() if k not in ("min", "wrong_command"))

@@ -52,3 +52,69 @@ def test_real_both_hands_waves_are_mostly_recognised() -> None:
     assert len(pairs) > 50
     preds = [p for _, p in pairs]
     assert max(set(preds), key=preds.count) == "both_hands_wave"
+
+
+def test_place_puts_the_pelvis_ahead_and_turns_the_body_about_it() -> None:
+    from models.gesture.real import place
+
+    frames = load_utd_mhad(utd_mhad_files(action=3)[0][3]).coco_robot()
+    placed = place(frames, distance=3.0)
+    pelvis = 0.5 * (placed[:, Joint.LEFT_HIP, :2] + placed[:, Joint.RIGHT_HIP, :2])
+    assert np.allclose(np.nanmedian(pelvis, axis=0), [3.0, 0.0], atol=1e-9)
+    assert np.allclose(placed[..., 2], frames[..., 2], equal_nan=True)  # heights kept
+    turned = place(frames, distance=3.0, facing_deg=90.0)
+    sh = turned[:, Joint.LEFT_SHOULDER, :2] - turned[:, Joint.RIGHT_SHOULDER, :2]
+    # facing the robot the shoulder line runs along y; turned 90° it runs along x
+    assert abs(np.nanmedian(sh[:, 0])) > 3 * abs(np.nanmedian(sh[:, 1]))
+
+
+def test_resample_to_puts_a_30_hz_clip_on_the_10_hz_grid() -> None:
+    from models.gesture.real import resample_to
+
+    rec = load_utd_mhad(utd_mhad_files(action=3)[0][3])
+    times, frames = resample_to(rec.times, rec.coco_robot())
+    assert np.allclose(np.diff(times), 0.1)
+    assert frames.shape == (len(times), 17, 4)
+    k = 3  # sample 3 is 0.3 s = recorded frame 9 exactly
+    assert np.allclose(frames[k, 5:, :3], rec.coco_robot()[9, 5:, :3])
+
+
+def test_real_command_figures_count_fired_wrong_and_false_commands() -> None:
+    from models.gesture.real import EVAL_SUBJECTS, command_figures, utd_clips
+
+    clips = [c for c in utd_clips(subjects=EVAL_SUBJECTS[:1]) if c.action in ("right hand wave", "right arm throw")]
+    assert {c.label for c in clips} == {"right_hand_wave", None}
+    fig = command_figures(NeuralGestureRecogniser(), clips)
+    wave = fig["commands"]["right_hand_wave"]
+    assert wave["clips"] == 4 and wave["fired"] + wave["nothing"] >= 1.0 - 1e-9 - wave["wrong"]
+    throw = fig["non_command"]["utd_mhad: right arm throw"]
+    assert throw["clips"] == 4 and throw["per_min"] == pytest.approx(throw["false"] / throw["minutes"])
+    assert fig["total"]["minutes"] == pytest.approx(throw["minutes"])
+
+
+def test_real_training_windows_never_read_evaluation_subjects() -> None:
+    from agribot.gestures import GESTURES
+    from models.gesture.realtrain import SUBJECT_OFFSET, real_windows
+
+    with pytest.raises(ValueError, match="evaluation-only"):
+        real_windows(tuple(GESTURES), seed=0, copies=1, subjects=(1, 6))
+    ws = real_windows(tuple(GESTURES), seed=0, copies=1, subjects=(2,))
+    assert set(np.unique(ws.subjects)) == {SUBJECT_OFFSET + 2}
+    names = {ws.classes[i] for i in np.unique(ws.labels)}
+    assert names == {"right_hand_wave", "walking", "other"}
+    assert np.isfinite(ws.features).all()
+
+
+def test_calibration_streams_real_training_subjects_only() -> None:
+    from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+    from models.gesture.calibrate import real_sequences
+    from models.gesture.lstm import load_model
+
+    model = load_model(DEFAULT_WEIGHTS)
+    clf = model.streaming()
+    with pytest.raises(ValueError, match="training subjects"):
+        real_sequences(clf, len(model.classes), model.classes, subjects=(7,))
+    seqs = real_sequences(clf, len(model.classes), model.classes, subjects=(1,))
+    labels = [s.label for s in seqs]
+    assert labels.count("right_hand_wave") == 4 and labels.count(None) == len(seqs) - 4 > 80
+    assert all(s.probs.shape[1] == len(model.classes) for s in seqs)

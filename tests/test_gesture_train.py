@@ -44,7 +44,8 @@ def test_validation_holds_out_a_quarter_of_the_subjects() -> None:
 def test_train_command_writes_weights_and_a_model_card(tmp_path: Path) -> None:
     out = tmp_path / "g.pt"
     rc = main(["--clips-per-class", "3", "--subjects", "4", "--stream-seconds", "0", "--max-epochs", "2",
-               "--hard-negatives", "2", "--classes", *CLASSES, "--no-eval", "--no-calibrate", "--quiet",
+               "--hard-negatives", "2", "--real-copies", "0", "--classes", *CLASSES, "--no-eval", "--no-calibrate",
+               "--quiet",
                "--out", str(out)])  # fmt: skip
     assert rc == 0
     model = load_model(out)

@@ -106,7 +106,7 @@ class NeuralActivityRecogniser:
         e = np.exp(logits - logits.max())
         probs = e / e.sum()
         k = int(probs.argmax())
-        return Estimate(self.classes[k], float(probs[k]), t)
+        return Estimate(self.classes[k], float(probs[k]), t, dict(zip(self.classes, map(float, probs), strict=True)))
 
     def forget(self, track_id: int) -> None:
         """Drop the history of a track that ended."""

@@ -1,16 +1,17 @@
 """The recogniser protocol and the registry that builds one by (kind, family).
 
 Contract (shared/design.md): ``update(track_id, t, skeleton) -> Estimate | None`` where
-``skeleton`` is a (17, 4) frame ``x, y, z, confidence`` in the *robot* frame (x forward,
-y left, z up from the ground, metres; missing joints NaN with confidence 0), ``t`` is the
-frame's time [s]. ``None`` means "no opinion yet" (e.g. the window is not full).
+``skeleton`` is a (17, 4) frame ``x, y, z, confidence`` in the *robot* frame (the skeleton
+frame convention of :mod:`agribot.skeleton`: x forward, y left, z up from the ground, metres;
+missing joints NaN with confidence 0), ``t`` is the frame's time [s]. ``None`` means "no
+opinion yet" (e.g. the window is not full).
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
 import numpy as np
@@ -22,11 +23,18 @@ Kind = Literal["gesture", "activity"]
 
 @dataclass(frozen=True)
 class Estimate:
-    """A recogniser's answer for one person at one time."""
+    """A recogniser's answer for one person at one time.
+
+    ``probabilities``: the class probabilities of the window behind this answer (class name ->
+    probability, summing to 1), for evaluation and logging; None where the recogniser has none
+    (oracle, scripted). ``label`` is the recogniser's stable answer after its own filtering
+    (hysteresis, open-set margin), so it need not be the most probable class of this window.
+    """
 
     label: str
     confidence: float  # in [0, 1]
     t: float  # time of the frame it refers to [s]
+    probabilities: Mapping[str, float] | None = field(default=None, compare=False)
 
 
 class Recogniser(Protocol):

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agribot.gestures import GESTURES
+from agribot.gestures import GESTURES, IDLE_CLASSES
 from agribot.mission import RecogniserChoice
 from agribot.recognisers.base import Estimate, RecogniserContext, register_recogniser
 from agribot.skeleton import NUM_JOINTS
@@ -57,14 +57,15 @@ class FarHysteresis:
     (median shoulder distance over the window) a new label needs ``far_agree`` agreeing
     windows instead of ``agree``, where a person is a few pixels of arm and a hand to the
     head looks like a raise. ``far_agree == agree`` or ``far_m = inf``: no change. At every
-    distance, a window whose most probable class beats ``standing`` by less than ``margin``
-    (probability) votes ``standing``. A second, farther tier: beyond ``very_far_m`` [m] a label
-    needs ``very_far_agree`` windows (default: none). ``FarHysteresis()``: the plain 4-window
-    hysteresis."""
+    distance, a window whose most probable class is a command and beats the most probable
+    non-command class (``standing``, ``walking``, ``other``) by less than ``margin``
+    (probability) votes for that non-command class (open-set rejection). A second, farther
+    tier: beyond ``very_far_m`` [m] a label needs ``very_far_agree`` windows (default: none).
+    ``FarHysteresis()``: the plain 4-window hysteresis."""
 
     far_m: float = math.inf
     far_agree: int = AGREE
-    margin: float = 0.0  # a window whose top class leads ``standing`` by less votes for ``standing``
+    margin: float = 0.0  # a command window leading the best non-command class by less votes for it
     very_far_m: float = math.inf
     very_far_agree: int = AGREE
 
@@ -87,12 +88,14 @@ class LabelHysteresis:
     ``far.far_m`` away, ``far.far_agree`` beyond and ``far.very_far_agree`` beyond
     ``far.very_far_m`` (:meth:`FarHysteresis.agree_at`). :meth:`step` takes a window's class
     probabilities (C,) and distance [m] (None: no readable window, which restarts it) and
-    returns the stable class index (None before the first agreement)."""
+    returns the stable class index (None before the first agreement). ``idle``: the indices of
+    the non-command classes (an int: one), which the margin rule votes for; None: margin unused."""
 
-    def __init__(self, agree: int = AGREE, far: FarHysteresis | None = None, idle: int | None = None) -> None:
+    def __init__(self, agree: int = AGREE, far: FarHysteresis | None = None,
+                 idle: int | Sequence[int] | None = None) -> None:  # fmt: skip
         self.agree = agree
         self.far = far or FarHysteresis(far_agree=agree)
-        self.idle = idle  # the class a low-margin window votes for (None: margin unused)
+        self.idle: tuple[int, ...] = () if idle is None else (idle,) if isinstance(idle, int) else tuple(idle)
         self._tops: deque[int] = deque(maxlen=MAX_AGREE)
         self.stable: int | None = None
 
@@ -105,14 +108,21 @@ class LabelHysteresis:
             self.reset()
             return None
         top = int(np.argmax(p))
-        if self.idle is not None and top != self.idle and p[top] - p[self.idle] < self.far.margin:
-            top = self.idle  # not clearly more than standing: a look-alike, not a signal
+        if self.idle and top not in self.idle:
+            best_idle = max(self.idle, key=lambda i: p[i])
+            if p[top] - p[best_idle] < self.far.margin:
+                top = best_idle  # not clearly more than a non-command class: a look-alike, not a signal
         self._tops.append(top)
         k = self.far.agree_at(distance, self.agree)
         last = list(self._tops)[-k:]
         if len(last) == k and len(set(last)) == 1:
             self.stable = last[0]
         return self.stable
+
+
+def idle_indices(classes: Sequence[str]) -> tuple[int, ...]:
+    """Indices of the non-command classes (:data:`agribot.gestures.IDLE_CLASSES`) in ``classes``."""
+    return tuple(i for i, c in enumerate(classes) if c in IDLE_CLASSES)
 
 
 def window_distance(windows: np.ndarray) -> np.ndarray:
@@ -174,7 +184,7 @@ class NeuralGestureRecogniser:
             if not 1 <= k <= MAX_AGREE:
                 raise ValueError(f"{name} must be 1-{MAX_AGREE} windows, got {k}")
         self.classes = self.model.classes
-        self._idle = self.classes.index("standing") if "standing" in self.classes else None
+        self._idle = idle_indices(self.classes)
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
@@ -182,7 +192,9 @@ class NeuralGestureRecogniser:
     def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate | None:
         """Take person ``track_id``'s frame at time ``t`` [s]; return the current estimate.
 
-        ``skeleton``: (17, 4) robot-frame x, y, z [m], confidence. Raises
+        ``skeleton``: (17, 4) robot-frame x, y, z [m], confidence (the frame convention of
+        :mod:`agribot.skeleton`). The estimate's ``probabilities`` are this window's class
+        probabilities (before the hysteresis and the open-set margin). Raises
         :class:`SkeletonShapeError` (a ``ValueError``) for any other shape or a non-finite
         ``t``. A time earlier than the track's last frame restarts the track's history.
         """
@@ -225,7 +237,8 @@ class NeuralGestureRecogniser:
             if c is None:
                 track.last = out[i] = None  # no agreement yet
                 continue
-            track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t))
+            probs_w = dict(zip(self.classes, p.tolist(), strict=True))
+            track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t), probs_w)
         return out
 
     @staticmethod

@@ -12,7 +12,10 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    *training* split, random streams ``[seed, 1, 6, kind, j]`` (never the evaluation's
    ``[seed, 3, kind]`` / test subjects), default sensor;
 2. calibration clips: ``clips`` per command class, training subjects, random streams
-   ``[seed, 1, 7, class, k]``, default sensor, a 1 s lead-in (as the evaluation's);
+   ``[seed, 1, 7, class, k]``, default sensor, a 1 s lead-in (as the evaluation's); and, when
+   the real data folder is present, every UTD-MHAD clip of the *training* subjects s1-s5 as
+   the real-data eval streams it (:func:`real_sequences`: waves as detection clips, every
+   other action as non-command motion);
 3. every window's class probabilities and distance are computed once, then each grid point
    is replayed through the recogniser's own :class:`LabelHysteresis` and the runtime's
    :class:`agribot.commands.CommandGateFilter` (mission defaults);
@@ -32,6 +35,7 @@ Deterministic for a seed. Run by ``agribot train gesture`` (result stored in the
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -41,10 +45,11 @@ from agribot.commands import CommandGateFilter
 from agribot.gestures import default_command_map
 from agribot.mission import CommandGate
 from agribot.recognisers.base import Estimate
-from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, window_distance
+from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
 from models.gesture.synth import SPLIT_STREAMS, STREAM_KINDS, command_clip_frames, idle_stream, sample_subject
+from models.realdata import data_root
 
 DETECTION_BUDGET = 0.04  # largest accepted loss of command detection (share of clips)
 VERY_FAR_BUDGET = 0.02  # further loss accepted for the very-far tier (stage 2)
@@ -79,8 +84,9 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
-                          seconds: float = SECONDS, clips: int = 40) -> list[Recorded]:  # fmt: skip
-    """The calibration streams and clips (training subjects only), classified once."""
+                          seconds: float = SECONDS, clips: int = 40,
+                          real_root: str | os.PathLike[str] | None = None) -> list[Recorded]:  # fmt: skip
+    """The calibration streams and clips (training subjects only, synthetic and real), classified once."""
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     clf, n_classes = model.streaming(), len(model.classes)
@@ -97,13 +103,34 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
         for k in range(clips):
             frames = command_clip_frames(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects)
             out.append(_windows(clf, n_classes, frames, label))
+    return out + real_sequences(clf, n_classes, model.classes, real_root)
+
+
+def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[str],
+                   root: str | os.PathLike[str] | None = None,
+                   subjects: Sequence[int] | None = None) -> list[Recorded]:  # fmt: skip
+    """Every real UTD-MHAD clip of the *training* subjects s1-s5 as the real-data eval streams
+    it (placed 3 m ahead, facing the robot, a lead-in and a tail): the right-hand waves as
+    detection clips, the rest as non-command streams. Empty when the folder is absent."""
+    from models.gesture.real import TRAIN_SUBJECTS, padded, utd_clips
+
+    if not (data_root(root) / "utd_mhad" / "Skeleton").is_dir():
+        return []
+    cmap = default_command_map()
+    out = []
+    chosen = tuple(subjects) if subjects is not None else TRAIN_SUBJECTS
+    if set(chosen) - set(TRAIN_SUBJECTS):
+        raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
+    for clip in utd_clips(root, chosen):
+        label = clip.label if clip.label in cmap and clip.label in classes else None
+        out.append(_windows(clf, n_classes, padded(clip.frames), label))
     return out
 
 
 def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: CommandGate,
            agree: int = AGREE) -> list[str]:  # fmt: skip
     """The gestures whose commands fire on ``seq`` (recogniser hysteresis + runtime gate)."""
-    hyst = LabelHysteresis(agree, far, list(classes).index("standing") if "standing" in classes else None)
+    hyst = LabelHysteresis(agree, far, idle_indices(classes))
     flt = CommandGateFilter(gate, default_command_map())
     fired = []
     for i, (p, d) in enumerate(zip(seq.probs, seq.distance, strict=True)):
@@ -149,10 +176,11 @@ def _fewest_false(points: list[dict[str, float]], floor: float) -> dict[str, flo
 
 
 def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
-              seconds: float = SECONDS, clips: int = 40) -> dict[str, object]:  # fmt: skip
+              seconds: float = SECONDS, clips: int = 40,
+              real_root: str | os.PathLike[str] | None = None) -> dict[str, object]:  # fmt: skip
     """Choose ``far_m``/``far_agree``/``margin``, then ``very_far_m``/``very_far_agree``
     (module docstring); returns them with the grids' scores, ready for ``meta["streaming"]``."""
-    seqs = calibration_sequences(model, seed, n_subjects, streams, seconds, clips)
+    seqs = calibration_sequences(model, seed, n_subjects, streams, seconds, clips, real_root)
     classes = model.classes
     plain = score(seqs, classes, FarHysteresis(math.inf, AGREE))
     grid = [_point(seqs, classes, FarHysteresis(far_m, k, margin))

@@ -147,6 +147,50 @@ def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_
     return out
 
 
+ATTEMPT_HOLD_S = 2.0  # [s] a command attempt holds the gesture this long (issue 15)
+OBEY_WITHIN_S = 3.0  # [s] and counts as obeyed when its command fires this soon after it starts
+TARGET_OBEYED = 0.95
+TARGET_OBEYED_TURNED = 0.85  # facing ±45° away
+
+
+def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: int = 40,
+                    facing_deg: float = 0.0, gate: CommandGate | None = None,
+                    n_subjects: int = 20) -> dict[str, float]:  # fmt: skip
+    """Share of command attempts obeyed within :data:`OBEY_WITHIN_S` of their start, per command
+    class: held-out (test-split) people hold each gesture :data:`ATTEMPT_HOLD_S`, facing the
+    robot turned by ``facing_deg`` (alternately to either side), at the default sensor;
+    ``wrong_command``: share of attempts on which another command fires. Random streams
+    ``[seed, 2, 12, class, k]`` (apart from :func:`command_detection`'s)."""
+    from models.gesture.synth import SPLIT_STREAMS, command_attempt
+
+    gate = gate or CommandGate()
+    cmap = default_command_map()
+    stream = SPLIT_STREAMS["test"]
+    subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
+    out: dict[str, float] = {}
+    wrong = n = 0
+    for ci, label in enumerate(recogniser.classes):
+        if label not in cmap:
+            continue
+        hits = 0
+        for k in range(attempts):
+            facing = facing_deg if k % 2 == 0 else -facing_deg
+            frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 12, ci, k]), subjects,
+                                            ATTEMPT_HOLD_S, facing)  # fmt: skip
+            times = np.arange(len(frames)) / 10.0
+            tid = 3000 + ci * attempts + k
+            ests = [recogniser.update(tid, float(t), f) for t, f in zip(times, frames, strict=True)]
+            recogniser.forget(tid)
+            fired = count_commands(ests, list(times), cmap, gate)
+            hits += any(g == label and t - onset <= OBEY_WITHIN_S + 1e-9 for t, g in fired)
+            wrong += any(g != label for _, g in fired)
+            n += 1
+        out[label] = hits / attempts
+    out["min"] = min((v for c, v in out.items() if c in cmap), default=float("nan"))
+    out["wrong_command"] = wrong / max(n, 1)
+    return out
+
+
 def _prf(y: np.ndarray, p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pr, rc, f1, _ = precision_recall_fscore_support(y, p, labels=list(range(n)), zero_division=0)
     return pr, rc, f1
@@ -163,6 +207,18 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
     rec = NeuralGestureRecogniser(weights)
     fcr = false_command_rate(rec, minutes, seed)
     det = command_detection(rec, seed, clips_per_class)
+    attempts = {f"{f:g}": attempts_obeyed(rec, seed, clips_per_class, f) for f in (0.0, 45.0)}
+    real: dict[str, object] = {}
+    from models.gesture.real import EVAL_SUBJECTS, available, command_figures, utd_clips, utkinect_clips
+
+    if available():
+        fig = command_figures(rec, utd_clips(None, EVAL_SUBJECTS) + utkinect_clips(None))
+        real = {"commands_fired": {c: round(r["fired"], 3) for c, r in fig["commands"].items()},  # type: ignore[attr-defined]
+                "false_per_min": {src: round(float(t["per_min"]), 3)  # type: ignore[index]
+                                  for src, t in fig["by_source"].items()},  # type: ignore[attr-defined]
+                "false_per_min_by_command_utd_mhad": {
+                    c: round(v, 3) for c, v in fig["by_source"]["utd_mhad"]["by_command_per_min"].items()},  # type: ignore[index]
+                "subjects": "UTD-MHAD s6-s8 (evaluation only), UTKinect (evaluation only)"}  # fmt: skip
     return {
         "test_windows": len(test.labels),
         "macro_precision": round(float(pr.mean()), 4),
@@ -175,6 +231,8 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "false_command_people_per_kind": STREAMS_PER_KIND,
         "false_command_target_per_10_min": TARGET_FALSE_PER_10_MIN,
         "command_detection": {k: round(v, 3) for k, v in det.items()},
+        "attempts_obeyed_3s": {f: {k: round(v, 3) for k, v in r.items()} for f, r in attempts.items()},
+        "real_people": real,
         "streaming": {"agree_windows": rec.agree, "far_m": rec.far.far_m, "far_agree": rec.far.far_agree,
                       "very_far_m": rec.far.very_far_m, "very_far_agree": rec.far.very_far_agree,
                       "margin": rec.far.margin, "smoothing_windows": rec.smoothing, "backend": rec.backend,
@@ -199,6 +257,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-detection", action="store_true", help="skip the command detection on gesture clips")
     p.add_argument("--no-baselines", action="store_true")
     p.add_argument("--no-real", action="store_true")
+    p.add_argument("--real", action="store_true",
+                   help="only the real-people figures: commands fired per command class and false commands per "
+                        "minute per non-command action, on the evaluation-only subjects (UTD-MHAD s6-s8, UTKinect)")
+    p.add_argument("--facing", type=float, nargs="+", default=[0.0, 45.0],
+                   help="facing angles [deg] for the real-people figures and the synthetic attempts (default 0 45)")
     p.add_argument("--json", type=Path, default=None, help="write the figures here")
     return p
 
@@ -213,6 +276,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     seed = args.seed if args.seed is not None else int(model.meta.get("seed", 0))
     figures: dict[str, object] = {"weights": str(args.weights), "seed": seed}
     t0 = time.perf_counter()
+    if args.real:
+        rec = NeuralGestureRecogniser(args.weights)
+        figures["real_commands"] = real_command_report(con, rec, args.data, args.facing)
+        return _finish(con, args, figures, t0)
 
     test = build_windows(classes, args.clips_per_class, seed, "test", 20, 2, Perception(), Camera(),
                          balance=False)  # fmt: skip
@@ -315,9 +382,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         con.print(f"commands detected on held-out gesture clips ({args.clips_per_class} per command, "
                   f"{LEAD_IN_S:g} s lead-in): " + ", ".join(f"{k} {v:.3f}" for k, v in det.items()))  # fmt: skip
         figures["command_detection"] = det
+        figures["attempts_obeyed"] = attempts_table(con, rec, seed, args.clips_per_class, args.facing, gate)
 
     if not args.no_real:
         from models.gesture.real import NO_GESTURE, available, real_pairs
+
+        if available(args.data):
+            figures["real_commands"] = real_command_report(con, rec, args.data, args.facing)
 
         if not available(args.data):
             con.print("real recordings: folder not found (set --data or AGRIBOT_DATA); skipped")
@@ -338,12 +409,86 @@ def main(argv: Sequence[str] | None = None) -> int:
                 real_fig[source] = {"accuracy": acc, "windows": len(items), "truth": truth,
                                     "predicted": preds, "confusion": m.tolist()}  # fmt: skip
             figures["real"] = real_fig
+    return _finish(con, args, figures, t0)
+
+
+def _finish(con: Console, args: argparse.Namespace, figures: dict[str, object], t0: float) -> int:
     figures["seconds"] = round(time.perf_counter() - t0, 1)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(figures, indent=2))
+        args.json.write_text(json.dumps(figures, indent=2, default=float))
         con.print(f"wrote {args.json}")
     return 0
+
+
+def attempts_table(con: Console, rec: NeuralGestureRecogniser, seed: int, attempts: int,
+                   facings: Sequence[float], gate: CommandGate | None = None) -> dict[str, object]:  # fmt: skip
+    """Print and return :func:`attempts_obeyed` at each facing angle [deg]."""
+    out: dict[str, object] = {}
+    table = Table(title=f"Command attempts obeyed within {OBEY_WITHIN_S:g} s (held-out people, gesture held "
+                        f"{ATTEMPT_HOLD_S:g} s, {attempts} attempts per command)")  # fmt: skip
+    rows = {f: attempts_obeyed(rec, seed, attempts, f, gate) for f in facings}
+    table.add_column("command gesture")
+    for f in facings:
+        table.add_column(f"facing ±{f:g}°" if f else "facing the robot", justify="right")
+    for c in next(iter(rows.values())):
+        table.add_row(c, *(f"{rows[f][c]:.3f}" for f in facings), style="bold" if c == "min" else None)
+    con.print(table)
+    for f, r in rows.items():
+        target = TARGET_OBEYED if abs(f) < 1e-9 else TARGET_OBEYED_TURNED
+        con.print(f"facing {f:g}°: every command >= {target} -> {'meets' if r['min'] >= target else 'MISSES'} "
+                  f"(lowest {r['min']:.3f}); wrong commands {r['wrong_command']:.3f} of attempts (target <= 0.01)")
+        out[f"{f:g}"] = r
+    return out
+
+
+TARGET_REAL_FIRED = 0.90
+TARGET_REAL_FALSE_PER_MIN = 0.5
+TARGET_REAL_MOVE_PER_MIN = 0.1  # navigate or return, each
+
+
+def real_command_report(con: Console, rec: NeuralGestureRecogniser, root: Path | None,
+                        facings: Sequence[float]) -> dict[str, object]:  # fmt: skip
+    """Print and return the real-people command figures (:func:`models.gesture.real.command_figures`)
+    at each facing angle, on the evaluation-only subjects; skipped (empty) without the data."""
+    from models.gesture.real import EVAL_SUBJECTS, PLACE_M, available, command_figures, utd_clips, utkinect_clips
+
+    if not available(root):
+        con.print("real recordings: folder not found (set --data or AGRIBOT_DATA); real-people figures skipped")
+        return {}
+    out: dict[str, object] = {}
+    for facing in facings:
+        clips = utd_clips(root, EVAL_SUBJECTS, facing) + utkinect_clips(root, facing)
+        fig = command_figures(rec, clips)
+        out[f"{facing:g}"] = fig
+        where = f"{PLACE_M:g} m ahead, facing the robot" + (f" turned {facing:g}°" if facing else "")
+        ct = Table(title=f"Real commands ({where}; UTD-MHAD s6-s8 a3, UTKinect waveHands): share of clips")
+        for col in ("command gesture", "clips", "own fires", "wrong fires", "nothing"):
+            ct.add_column(col, justify="left" if col == "command gesture" else "right")
+        for c, r in fig["commands"].items():  # type: ignore[attr-defined]
+            ct.add_row(c, str(int(r["clips"])), f"{r['fired']:.2f}", f"{r['wrong']:.2f}", f"{r['nothing']:.2f}")
+        con.print(ct)
+        nt = Table(title=f"Real non-command motion ({where}): false commands")
+        for col in ("action", "clips", "minutes", "false", "per min", "commands"):
+            nt.add_column(col, justify="left" if col in ("action", "commands") else "right")
+        for k, r in sorted(fig["non_command"].items(), key=lambda kv: (-kv[1]["per_min"], kv[0])):  # type: ignore[attr-defined]
+            by = ", ".join(f"{c} {n}" for c, n in sorted(r["by_command"].items())) or "-"
+            nt.add_row(k, str(r["clips"]), f"{r['minutes']:.2f}", str(r["false"]), f"{r['per_min']:.2f}", by)
+        con.print(nt)
+        for src, tot in fig["by_source"].items():  # type: ignore[attr-defined]
+            per = tot["by_command_per_min"]
+            move = max(per.get("navigate", 0.0), per.get("return", 0.0))
+            con.print(f"{src} non-command motion: {tot['false']} false commands in {tot['minutes']:.1f} min = "
+                      f"{tot['per_min']:.2f}/min (" + (", ".join(f"{c} {v:.2f}" for c, v in per.items()) or "none")
+                      + ")" + (f" -> {'meets' if tot['per_min'] <= TARGET_REAL_FALSE_PER_MIN else 'MISSES'} <= "
+                               f"{TARGET_REAL_FALSE_PER_MIN}/min; navigate/return "
+                               f"{'meets' if move <= TARGET_REAL_MOVE_PER_MIN else 'MISSES'} <= "
+                               f"{TARGET_REAL_MOVE_PER_MIN}/min" if src == "utd_mhad" else " (no target)"))  # fmt: skip
+        low = min((r["fired"] for r in fig["commands"].values()), default=float("nan"))  # type: ignore[attr-defined]
+        con.print(f"real commands: lowest share fired {low:.2f} -> "
+                  f"{'meets' if low >= TARGET_REAL_FIRED else 'MISSES'} >= {TARGET_REAL_FIRED}"
+                  + ("" if not facing else " (the target is for people facing the robot)"))
+    return out
 
 
 def _band_name(lo: float, hi: float) -> str:

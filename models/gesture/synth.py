@@ -37,7 +37,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agribot.gestures import GESTURES, IDLE_CLASSES, gesture_posture, sample_gesture_style
+from agribot.gestures import (
+    GESTURES,
+    IDLE_CLASSES,
+    NON_COMMAND,
+    GestureSpec,
+    gesture_posture,
+    sample_gesture_style,
+)
 from agribot.mission import Camera, Perception
 from agribot.sim.activities import (
     ActivityStyle,
@@ -49,6 +56,7 @@ from agribot.sim.activities import (
 from agribot.sim.body import Body, BodyDims, Posture, body_to_world
 from agribot.sim.camera import view_through_camera
 from agribot.sim.locomotion import GaitStyle, idle_posture, walking_posture
+from agribot.sim.nocommand import NonCommandMotion, sample_non_command
 from agribot.sim.world import Box, Occluders
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES
 
@@ -57,7 +65,7 @@ IDLE_FRACTION = 0.2  # at most this many and the window is the idle class
 RELEASED_SAMPLES = 3  # a window whose last samples are all out of the movement is idle
 NEAR_FRACTION = 0.5  # clips placed near the robot (1.2-4.5 m)
 WIDE_LENS_FRACTION = 0.33  # clips seen through a wide-angle lens
-IDLE_BALANCE = {"standing": 6, "walking": 2}  # idle windows kept per window of a command class
+IDLE_BALANCE = {"standing": 6, "walking": 2, "other": 3}  # idle windows kept per window of a command class
 HFOV_MARGIN = 0.8  # keep people inside this fraction of the horizontal half field of view
 
 
@@ -210,8 +218,14 @@ def _heading_offset(t: float, vals: dict[str, float]) -> float:
 
 def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id: int = 0,
               perception: Perception | None = None, camera: Camera | None = None,
-              standing_kind: str | None = None) -> Clip:  # fmt: skip
+              standing_kind: str | None = None, hold_s: float | None = None,
+              facing_deg: float | None = None) -> Clip:  # fmt: skip
     """One perceived clip of class ``label`` performed by ``subject``.
+
+    ``label`` ``other`` (:data:`agribot.gestures.NON_COMMAND`) performs a movement drawn from
+    the non-command library (:mod:`agribot.sim.nocommand`). ``hold_s`` [s] fixes how long a
+    movement is held (default 0.8-3 s drawn); ``facing_deg`` fixes the person's facing
+    relative to the camera (0: facing it; default ±70° drawn).
 
     ``perception``/``camera`` fix the sensor (evaluation at default noise); by default both
     are sampled per clip. ``standing_kind`` (one of :data:`STANDING_KINDS`, ``standing``
@@ -227,19 +241,26 @@ def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id
     body = Body(subject.dims)
     walking = label == "walking"
     x, y, heading = _placement(rng, camera, walking)
+    if facing_deg is not None and not walking:
+        heading = math.atan2(y, x) + math.pi + math.radians(facing_deg)
     dt = 1.0 / RATE_HZ
     t_offset = float(rng.uniform(0.0, 5.0))
 
-    if spec.motion is not None:
+    motion_spec: GestureSpec | None = spec if spec.motion is not None else None
+    if label == NON_COMMAND:
+        motion_spec = _motion_spec(sample_non_command(rng))
+    if motion_spec is not None:
         pre, onset = float(rng.uniform(0.3, 1.5)), float(rng.uniform(0.15, 0.45))
         hold, release = float(rng.uniform(0.8, 3.0)), float(rng.uniform(0.15, 0.45))
+        if hold_s is not None:
+            hold = hold_s
         post = float(rng.uniform(0.2, 1.2))
         duration = pre + onset + hold + release + post
         times = np.arange(0.0, duration, dt)
         env = _smoothstep((times - pre) / onset) * _smoothstep((pre + onset + hold + release - times) / release)
         style = sample_gesture_style(rng, subject.tempo, subject.amplitude, subject.hand_height)
         postures = [
-            gesture_posture(label, max(0.0, float(t) - pre), style, subject.dims, float(e),
+            gesture_posture(motion_spec, max(0.0, float(t) - pre), style, subject.dims, float(e),
                             idle_posture(float(t) + t_offset, subject.dims, subject.sway))
             for t, e in zip(times, env, strict=True)
         ]
@@ -290,6 +311,12 @@ def make_clip(label: str, rng: np.random.Generator, subject: Subject, subject_id
     return Clip(frames, times, label, idle_label, env, subject_id)
 
 
+def _motion_spec(m: NonCommandMotion) -> GestureSpec:
+    """A non-command movement as an (unregistered) gesture spec for :func:`gesture_posture`."""
+    return GestureSpec(m.name, None, m.motion, m.name, elbow_pole_left=m.elbow_pole_left,
+                       elbow_pole_right=m.elbow_pole_right)  # fmt: skip
+
+
 def clip_windows(clip: Clip, stride: int = 2) -> tuple[np.ndarray, list[str | None]]:
     """Every ``stride``-th 1 s window of a clip and its label (None: ambiguous onset).
 
@@ -303,7 +330,7 @@ def clip_windows(clip: Clip, stride: int = 2) -> tuple[np.ndarray, list[str | No
     windows = np.stack([clip.frames[s:s + T] for s in starts])
     labels: list[str | None] = []
     for s in starts:
-        if clip.label in IDLE_CLASSES:
+        if clip.label in IDLE_CLASSES and clip.label != NON_COMMAND:  # no movement envelope
             labels.append(clip.label)
             continue
         inside = clip.envelope[s:s + T] > 0.5
@@ -337,14 +364,26 @@ SPLIT_STREAMS = {"train": 1, "test": 2}
 LEAD_IN_S = 1.0  # [s] a command clip's first frame held before it, so a full window exists at the onset
 
 
-def command_clip_frames(label: str, rng: np.random.Generator, subjects: Sequence[Subject]) -> np.ndarray:
+def command_clip_frames(label: str, rng: np.random.Generator, subjects: Sequence[Subject],
+                        hold_s: float | None = None, facing_deg: float | None = None) -> np.ndarray:  # fmt: skip
     """A clip of ``label`` by one of ``subjects`` (drawn from ``rng``) at the default sensor, after a
     ``LEAD_IN_S`` lead-in of its first frame: (T, 17, 4) at ``RATE_HZ``, as the detection figures of
-    calibration and evaluation stream it."""
+    calibration and evaluation stream it. ``hold_s``/``facing_deg``: see :func:`make_clip`; the
+    movement starts after ``LEAD_IN_S`` plus the clip's own 0.3-1.5 s idle start."""
+    return command_attempt(label, rng, subjects, hold_s, facing_deg)[0]
+
+
+def command_attempt(label: str, rng: np.random.Generator, subjects: Sequence[Subject], hold_s: float | None = None,
+                    facing_deg: float | None = None) -> tuple[np.ndarray, float]:  # fmt: skip
+    """:func:`command_clip_frames` and the time [s] from the stream's start at which the
+    movement begins (its envelope leaves zero): an attempt is obeyed when its command fires
+    within 3 s of it."""
     sid = int(rng.integers(0, len(subjects)))
-    clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera())
+    clip = make_clip(label, rng, subjects[sid], sid, Perception(), Camera(), hold_s=hold_s, facing_deg=facing_deg)
     lead = round(LEAD_IN_S * RATE_HZ)
-    return np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames])
+    moving = np.flatnonzero(clip.envelope > 1e-3)
+    onset = LEAD_IN_S + (float(clip.times[moving[0]]) if len(moving) else 0.0)
+    return np.concatenate([np.repeat(clip.frames[:1], lead, axis=0), clip.frames]), onset
 
 
 @dataclass
@@ -481,7 +520,24 @@ def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Su
     return parts.arrays()
 
 
-STREAM_KINDS = ("standing", "walking", "harvest")
+STREAM_KINDS = ("standing", "walking", "harvest", "gesticulate")
+
+
+def _gesticulation(rng: np.random.Generator, subject: Subject, start: float, seg: float) -> object:
+    """A posture function of time [s] for one non-command movement (:mod:`agribot.sim.nocommand`)
+    performed from ``start`` for ``seg`` seconds, with a 0.2-0.4 s onset and release."""
+    spec = _motion_spec(sample_non_command(rng))
+    style = sample_gesture_style(rng, subject.tempo, subject.amplitude, subject.hand_height)
+    ramp = float(rng.uniform(0.2, 0.4))
+    t_offset = float(rng.uniform(0.0, 5.0))
+
+    def posture(tt: float) -> Posture:
+        u = tt - start
+        env = float(_smoothstep(np.array(u / ramp)) * _smoothstep(np.array((seg - u) / ramp)))
+        return gesture_posture(spec, max(u, 0.0), style, subject.dims, env,
+                               idle_posture(tt + t_offset, subject.dims, subject.sway))  # fmt: skip
+
+    return posture
 _BLEND_S = 0.5  # [s] cross-fade between behaviours in a stream
 
 
@@ -492,10 +548,12 @@ def idle_stream(kind: str, duration: float, rng: np.random.Generator, subject: S
 
     ``kind``: "standing" (relaxed, hands on hips, arms crossed, face touching, holding a
     crate, turning a little), "walking" (between random points 2-9 m away, with pauses) or
-    "harvest" (seed 000 picking postures on either side, loading and carrying).
+    "harvest" (seed 000 picking postures on either side, loading and carrying) or
+    "gesticulate" (standing, and two times in three a movement of the non-command library
+    for 2-6 s: throws, swipes, claps, pointing, stretching, picking, right-hand raises, ...).
     Behaviours last 3-20 s and cross-fade over 0.5 s. Returns (times (T,), frames
-    (T, 17, 4), labels (T,): "walking" while walking, else "standing") at 10 Hz as the
-    default camera perceives them.
+    (T, 17, 4), labels (T,): "walking" while walking, "other" during a non-command movement,
+    else "standing") at 10 Hz as the default camera perceives them.
     """
     camera = camera or Camera()
     perception = perception or Perception()
@@ -528,6 +586,13 @@ def idle_stream(kind: str, duration: float, rng: np.random.Generator, subject: S
             x, y = gx, gy
         else:
             seg = float(rng.uniform(3.0, 20.0 if kind != "walking" else 4.0))
+            if kind == "gesticulate" and rng.random() < 0.65:
+                seg = float(rng.uniform(2.0, 6.0))
+                heading_here = math.atan2(-y, -x) + math.radians(float(rng.uniform(-60, 60)))
+                schedule.append((t, t + seg, _gesticulation(rng, subject, t, seg), (x, y, x, y), heading_here,
+                                 NON_COMMAND))  # fmt: skip
+                t = schedule[-1][1]
+                continue
             if kind == "harvest":
                 sub = str(rng.choice(["harvest"] * 6 + ["loading", "carry", "reach", "head"]))
             else:

@@ -52,6 +52,8 @@ class TrainConfig:
     val_fraction: float = 0.25
     threads: int = 1
     input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
+    real_copies: int = 6  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
+    real_command_factor: int = 3  # extra views of the real command clips (right-hand waves)
 
 
 @dataclass
@@ -60,6 +62,15 @@ class TrainResult:
     history: list[dict[str, float]] = field(default_factory=list)
     best_epoch: int = 0
     seconds: float = 0.0
+
+
+def concat_windows(a: WindowSet, b: WindowSet) -> WindowSet:
+    """Two window sets of the same classes as one (raw windows dropped)."""
+    if a.classes != b.classes:
+        raise ValueError(f"window sets of different classes: {a.classes} vs {b.classes}")
+    cat = np.concatenate
+    return WindowSet(cat([a.features, b.features]), cat([a.labels, b.labels]), cat([a.subjects, b.subjects]),
+                     cat([a.distance, b.distance]), a.classes)  # fmt: skip
 
 
 def subject_split(subjects: np.ndarray, fraction: float, seed: int) -> np.ndarray:
@@ -145,6 +156,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--input-noise", type=float, default=d.input_noise,
                    help="σ of Gaussian noise on standardised features while training")
     p.add_argument("--threads", type=int, default=d.threads)
+    p.add_argument("--real-copies", type=int, default=d.real_copies,
+                   help="random views of each real UTD-MHAD training clip (subjects s1-s5); 0: synthetic only")
+    p.add_argument("--real-command-factor", type=int, default=d.real_command_factor,
+                   help="views of a real command clip (right-hand wave) per view of other real motion")
+    p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA or ../shared/data)")
     p.add_argument("--classes", nargs="+", default=None,
                    help="gesture classes (default: the whole registered vocabulary)")
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS)
@@ -171,7 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          stream_seconds=args.stream_seconds, hard_negative_clips=args.hard_negatives,
                          feature_set=args.features,
                          max_epochs=args.max_epochs, threads=args.threads,
-                         input_noise=args.input_noise)  # fmt: skip
+                         input_noise=args.input_noise, real_copies=args.real_copies,
+                         real_command_factor=args.real_command_factor)  # fmt: skip
     if args.calibrate_only or args.card_only:
         from models.gesture.evaluate import card_metrics
         from models.gesture.lstm import load_model
@@ -189,9 +206,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
                          config.stride, stream_seconds=config.stream_seconds,
                          hard_negative_clips=config.hard_negative_clips)  # fmt: skip
+    n_synth = len(data.labels)
+    if config.real_copies > 0:
+        from models.gesture.realtrain import RealDataMissingError, real_windows
+
+        try:
+            real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
+                                command_factor=config.real_command_factor)  # fmt: skip
+        except RealDataMissingError as exc:
+            print(f"agribot train gesture: {exc}", file=sys.stderr)
+            return 2
+        data = concat_windows(data, real)
     gen_s = time.perf_counter() - t0
-    print(f"generated {len(data.labels)} windows from {config.clips_per_class} clips/class "
-          f"x {len(classes)} classes, {config.subjects} subjects in {gen_s:.1f} s")  # fmt: skip
+    print(f"generated {n_synth} synthetic windows from {config.clips_per_class} clips/class "
+          f"x {len(classes)} classes, {config.subjects} subjects, and {len(data.labels) - n_synth} windows "
+          f"of real UTD-MHAD s1-s5 motion in {gen_s:.1f} s")  # fmt: skip
     result = fit(data, config, log)
     hist = result.history[result.best_epoch - 1]
     meta = {
@@ -200,6 +229,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seed": config.seed,
         "config": config.__dict__,
         "windows": len(data.labels),
+        "real_windows": len(data.labels) - n_synth,
+        "real_split": {"train": "UTD-MHAD s1-s5 (all 27 actions)", "evaluation_only": "UTD-MHAD s6-s8, UTKinect"},
         "class_counts": dict(zip(classes, np.bincount(data.labels, minlength=len(classes)).tolist(), strict=True)),
         "epochs_run": len(result.history),
         "best_epoch": result.best_epoch,
@@ -279,12 +310,18 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "- Network: LSTM 64-128-64 (tanh), dropout 0.2 after the first two, dense 64-32 ReLU, "
         "softmax; Adam 1e-3, early stopping 20, LR x0.5 after 10, max 500 epochs (seed 002 §2.2.5); "
         f"ours: Gaussian noise σ {cfg.get('input_noise', 0.0):g} on the standardised inputs while training.",
-        f"- Data: synthetic only (`models/gesture/synth.py`), {cfg['clips_per_class']} clips per "
-        f"class from {cfg['subjects']} synthetic subjects (seed {meta['seed']}) plus "
-        f"{cfg['stream_seconds']:g} s of standing, walking and harvesting streams per 4 subjects, windows every "
-        f"{cfg['stride']} samples, balanced: {meta['windows']} windows "
-        f"({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
-        "Validation: 25 % of the subjects. No real recording was used for training.",
+        f"- Data: synthetic (`models/gesture/synth.py`), {cfg['clips_per_class']} clips per "
+        f"class from {cfg['subjects']} synthetic subjects (seed {meta['seed']}; class `other` from the "
+        "non-command movement library `agribot/sim/nocommand.py`) plus "
+        f"{cfg['stream_seconds']:g} s of standing, walking, harvesting and gesticulating streams per 4 subjects, "
+        f"windows every {cfg['stride']} samples, balanced"
+        + (f"; plus {meta.get('real_windows', 0)} windows of real people: UTD-MHAD subjects s1-s5, all 27 actions "
+           f"(a3 right-hand wave, a23 walking, the rest `other`), {cfg.get('real_copies', 0)} random robot's-eye "
+           f"views per clip ({cfg.get('real_command_factor', 1)}x for the waves; `models/gesture/realtrain.py`). "
+           "Split: UTD-MHAD s6-s8 and all of UTKinect are evaluation only, never trained, calibrated or chosen on"
+           if meta.get("real_windows") else "; no real recording was used")
+        + f": {meta['windows']} windows ({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
+        "Validation: 25 % of the subjects.",
         "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: a window needs "
         "both shoulders and elbows, wrists may be missing and are flagged per sample), camera "
         "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
@@ -305,8 +342,19 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         fc = metrics["false_commands_per_10_min"]["all"]  # type: ignore[index]
         target = metrics["false_command_target_per_10_min"]
         people = metrics.get("false_command_people_per_kind", 1)
+        att = metrics.get("attempts_obeyed_3s", {})
+        real = metrics.get("real_people", {})
+        if att:
+            lines += ["- Command attempts (held 2 s, held-out people) obeyed within 3 s: lowest command "
+                      + ", ".join(f"{r['min']} facing {f}°" for f, r in att.items())  # type: ignore[union-attr]
+                      + " (targets 0.95 facing the robot, 0.85 at ±45°)."]  # fmt: skip
+        if real:
+            lines += [f"- Real people (evaluation only: UTD-MHAD s6-s8, UTKinect; 3 m ahead, facing the robot): "
+                      f"commands fired {real['commands_fired']} (target 0.90); false commands per minute of "
+                      f"non-command motion {real['false_per_min']} (target UTD-MHAD <= 0.5; navigate/return "
+                      f"{real['false_per_min_by_command_utd_mhad']}, each <= 0.1)."]  # fmt: skip
         lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
-                  f"of standing/walking/harvesting ({people} unseen people x "
+                  f"of standing/walking/harvesting/gesticulating ({people} unseen people x "
                   f"{metrics['false_command_minutes_per_kind'] / people:g} min per kind) {fc} (target <= {target}: "
                   f"{'meets' if fc <= target else 'MISSES'}); commands detected on held-out gesture clips "
                   f"{metrics.get('command_detection', {}).get('all', float('nan'))}.", ""]  # fmt: skip
@@ -329,9 +377,8 @@ def _streaming_lines(meta: dict) -> list[str]:
     return [f"- Streaming (calibrated by `{s['command'].strip()}`, `models/gesture/calibrate.py`, on training "
             f"subjects only: {c['streams_per_kind']} x {c['seconds']:g} s streams per kind and "
             f"{c['clips_per_class']} clips per command): beyond {s['far_m']:g} m a label needs {s['far_agree']} "
-            f"agreeing windows (4 nearer){_very_far_words(s)}, a window votes `standing` unless its top class "
-            f"beats `standing` by "
-            f"{s['margin']:g} in probability; "
+            f"agreeing windows (4 nearer){_very_far_words(s)}, a window votes for the likeliest non-command class "
+            f"(standing, walking, other) unless its top command beats it by {s['margin']:g} in probability; "
             f"calibration false commands {c['plain']['false_per_10_min']:.2f} -> "
             f"{c['chosen']['false_per_10_min']:.2f} per 10 min, detection {c['plain']['detection']:.3f} -> "
             f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g}"
