@@ -17,6 +17,7 @@ from agribot.recognisers.gesture import (
 )
 from models.gesture.calibrate import (
     DETECTION_BUDGET,
+    DETECTION_TARGET,
     FAR_AGREE_GRID,
     FAR_GRID_M,
     MARGIN_GRID,
@@ -95,8 +96,8 @@ def test_calibration_keeps_detection_within_budget_and_is_deterministic(tmp_path
     assert len(cal["grid"]) == len(FAR_GRID_M) * len(FAR_AGREE_GRID) * len(MARGIN_GRID)
     assert len(cal["very_far_grid"]) == 1 + len(VERY_FAR_GRID_M) * len(VERY_FAR_AGREE_GRID)
     chosen, stage1, plain = cal["chosen"], cal["stage1"], cal["plain"]
-    assert plain["detection"] - stage1["detection"] <= DETECTION_BUDGET + 1e-9
-    assert stage1["detection"] - chosen["detection"] <= VERY_FAR_BUDGET + 1e-9
+    assert stage1["detection_min"] >= min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET) - 1e-9
+    assert stage1["detection_min"] - chosen["detection_min"] <= VERY_FAR_BUDGET + 1e-9
     assert chosen["false_per_10_min"] <= stage1["false_per_10_min"] <= plain["false_per_10_min"]
     assert (a["far_m"], a["far_agree"], a["margin"]) == (stage1["far_m"], stage1["far_agree"], stage1["margin"])
     assert (a["very_far_m"], a["very_far_agree"]) == (chosen["very_far_m"], chosen["very_far_agree"])

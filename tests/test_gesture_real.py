@@ -101,7 +101,8 @@ def test_real_training_windows_never_read_evaluation_subjects() -> None:
     ws = real_windows(tuple(GESTURES), seed=0, copies=1, subjects=(2,))
     assert set(np.unique(ws.subjects)) == {SUBJECT_OFFSET + 2}
     names = {ws.classes[i] for i in np.unique(ws.labels)}
-    assert names == {"right_hand_wave", "walking", "other"}
+    # standing: the held ends; the other waves: mirrors of the real right-hand wave
+    assert names == {"right_hand_wave", "left_hand_wave", "both_hands_wave", "walking", "other", "standing"}
     assert np.isfinite(ws.features).all()
 
 
@@ -118,3 +119,19 @@ def test_calibration_streams_real_training_subjects_only() -> None:
     labels = [s.label for s in seqs]
     assert labels.count("right_hand_wave") == 4 and labels.count(None) == len(seqs) - 4 > 80
     assert all(s.probs.shape[1] == len(model.classes) for s in seqs)
+
+
+def test_a_real_right_hand_wave_mirrors_into_the_other_wave_commands() -> None:
+    from models.gesture.realtrain import BOTH_LAG, both_arms, mirrored
+
+    f = load_utd_mhad(utd_mhad_files(action=3)[0][3]).coco_robot()
+    m = mirrored(f)
+    assert np.allclose(mirrored(m), f, equal_nan=True)  # a mirror twice is the body itself
+    assert np.nanstd(m[:, Joint.LEFT_WRIST, 2]) == pytest.approx(np.nanstd(f[:, Joint.RIGHT_WRIST, 2]))
+    mid = 0.5 * (f[:, Joint.LEFT_SHOULDER, 1] + f[:, Joint.RIGHT_SHOULDER, 1])
+    assert np.allclose(m[:, Joint.LEFT_WRIST, 1], 2 * mid - f[:, Joint.RIGHT_WRIST, 1], equal_nan=True)
+    b = both_arms(f)
+    assert np.allclose(b[:, Joint.RIGHT_WRIST], f[:, Joint.RIGHT_WRIST], equal_nan=True)  # the real arm stays
+    lag = BOTH_LAG
+    assert np.allclose(b[lag:, Joint.LEFT_WRIST, 2], f[:-lag, Joint.RIGHT_WRIST, 2], equal_nan=True)
+    assert np.allclose(b[:, Joint.LEFT_HIP], f[:, Joint.LEFT_HIP], equal_nan=True)  # legs untouched

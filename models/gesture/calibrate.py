@@ -11,8 +11,9 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    (standing, walking, harvest), ``streams`` per kind of ``seconds`` each, people from the
    *training* split, random streams ``[seed, 1, 6, kind, j]`` (never the evaluation's
    ``[seed, 3, kind]`` / test subjects), default sensor;
-2. calibration clips: ``clips`` per command class, training subjects, random streams
-   ``[seed, 1, 7, class, k]``, default sensor, a 1 s lead-in (as the evaluation's); and, when
+2. calibration attempts: ``clips`` per command class, training subjects, random streams
+   ``[seed, 1, 7, class, k]``, default sensor, the gesture held 2 s after a 1 s lead-in (the
+   evaluation's attempts, :func:`models.gesture.evaluate.attempts_obeyed`); and, when
    the real data folder is present, every UTD-MHAD clip of the *training* subjects s1-s5 as
    the real-data eval streams it (:func:`real_sequences`: waves as detection clips, every
    other action as non-command motion);
@@ -20,9 +21,9 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    is replayed through the recogniser's own :class:`LabelHysteresis` and the runtime's
    :class:`agribot.commands.CommandGateFilter` (mission defaults);
 4. stage 1: the chosen (``far_m``, ``far_agree``, margin) has the fewest false commands per 10
-   calibration minutes among the points that lose at most ``DETECTION_BUDGET`` of the clips'
-   command detection against the plain hysteresis (ties: more detection, then the shorter
-   hysteresis);
+   calibration minutes among the points whose *worst* command is obeyed within 3 s on at
+   least the plain hysteresis's worst minus ``DETECTION_BUDGET`` of its attempts (never
+   asking more than ``DETECTION_TARGET``; ties: more detection, then the shorter hysteresis);
 5. stage 2: on top of it, the very-far tier (or none) with the fewest false commands among
    those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point (ties alike).
    A standing worker stays where she is for minutes, so a far one sends her look-alikes at the
@@ -48,10 +49,19 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.synth import SPLIT_STREAMS, STREAM_KINDS, command_clip_frames, idle_stream, sample_subject
+from models.gesture.synth import (
+    ATTEMPT_HOLD_S,
+    OBEY_WITHIN_S,
+    SPLIT_STREAMS,
+    STREAM_KINDS,
+    command_attempt,
+    idle_stream,
+    sample_subject,
+)
 from models.realdata import data_root
 
-DETECTION_BUDGET = 0.04  # largest accepted loss of command detection (share of clips)
+DETECTION_BUDGET = 0.04  # largest accepted loss of the worst command's detection (share of attempts)
+DETECTION_TARGET = 0.95  # ... but never a floor above this (issue 15: every command >= 0.95 within 3 s)
 VERY_FAR_BUDGET = 0.02  # further loss accepted for the very-far tier (stage 2)
 STREAMS_PER_KIND = 64  # calibration idle streams per kind (x SECONDS: 128 min per kind)
 SECONDS = 120.0  # [s] per calibration stream
@@ -65,14 +75,17 @@ VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
 @dataclass(frozen=True)
 class Recorded:
     """Per-window probabilities (W, C) (NaN rows: unreadable) and distances (W,) [m] of one
-    person's 10 Hz stream; ``label``: the gesture performed (None for an idle stream)."""
+    person's 10 Hz stream; ``label``: the gesture performed (None for an idle stream), and for
+    a gesture the time [s] from the stream's start its movement begins (``onset``)."""
 
     probs: np.ndarray
     distance: np.ndarray
     label: str | None
+    onset: float = 0.0
 
 
-def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None) -> Recorded:
+def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
+             onset: float = 0.0) -> Recorded:  # fmt: skip
     """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier."""
     T = WINDOW_SAMPLES
     w = np.stack([frames[i:i + T] for i in range(len(frames) - T + 1)])
@@ -80,7 +93,7 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     p = np.full((len(w), n_classes), np.nan)
     if ok.any():
         p[ok] = clf.many(window_features(w[ok]))
-    return Recorded(p, window_distance(w), label)
+    return Recorded(p, window_distance(w), label, onset)
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -101,8 +114,9 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
         if label not in cmap:
             continue
         for k in range(clips):
-            frames = command_clip_frames(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects)
-            out.append(_windows(clf, n_classes, frames, label))
+            frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects,
+                                            ATTEMPT_HOLD_S)  # fmt: skip
+            out.append(_windows(clf, n_classes, frames, label, onset))
     return out + real_sequences(clf, n_classes, model.classes, real_root)
 
 
@@ -112,7 +126,7 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
     """Every real UTD-MHAD clip of the *training* subjects s1-s5 as the real-data eval streams
     it (placed 3 m ahead, facing the robot, a lead-in and a tail): the right-hand waves as
     detection clips, the rest as non-command streams. Empty when the folder is absent."""
-    from models.gesture.real import TRAIN_SUBJECTS, padded, utd_clips
+    from models.gesture.real import LEAD_IN_S, TRAIN_SUBJECTS, padded, utd_clips
 
     if not (data_root(root) / "utd_mhad" / "Skeleton").is_dir():
         return []
@@ -123,13 +137,13 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        out.append(_windows(clf, n_classes, padded(clip.frames), label))
+        out.append(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S))
     return out
 
 
 def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: CommandGate,
-           agree: int = AGREE) -> list[str]:  # fmt: skip
-    """The gestures whose commands fire on ``seq`` (recogniser hysteresis + runtime gate)."""
+           agree: int = AGREE) -> list[tuple[float, str]]:  # fmt: skip
+    """(time [s], gesture) of the commands that fire on ``seq`` (recogniser hysteresis + runtime gate)."""
     hyst = LabelHysteresis(agree, far, idle_indices(classes))
     flt = CommandGateFilter(gate, default_command_map())
     fired = []
@@ -138,25 +152,31 @@ def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: Comm
         c = hyst.step(None if np.isnan(p[0]) else p, float(d))
         ev = flt.update(0, None if c is None else Estimate(classes[c], float(p[c]), t), t)
         if ev is not None:
-            fired.append(ev.gesture)
+            fired.append((t, ev.gesture))
     return fired
 
 
 def score(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis,
           gate: CommandGate | None = None) -> dict[str, float]:  # fmt: skip
-    """False commands per 10 min on the idle streams, detection and wrong commands on clips."""
+    """False commands per 10 min on the idle streams; on the clips, detection (the command fires
+    within :data:`OBEY_WITHIN_S` of the movement's onset) overall and of the worst command
+    (``detection_min``), and wrong commands."""
     gate = gate or CommandGate()
-    false, minutes, hits, wrong, n = 0, 0.0, 0, 0, 0
+    false, minutes, wrong = 0, 0.0, 0
+    hits: dict[str, list[bool]] = {}
     for s in seqs:
         fired = replay(s, classes, far, gate)
         if s.label is None:
             false += len(fired)
             minutes += (len(s.probs) + WINDOW_SAMPLES - 1) / RATE_HZ / 60.0
         else:
-            n += 1
-            hits += s.label in fired
-            wrong += any(g != s.label for g in fired)
-    return {"false_per_10_min": 10.0 * false / max(minutes, 1e-9), "detection": hits / max(n, 1),
+            hits.setdefault(s.label, []).append(any(g == s.label and t - s.onset <= OBEY_WITHIN_S + 1e-9
+                                                    for t, g in fired))  # fmt: skip
+            wrong += any(g != s.label for _, g in fired)
+    n = sum(len(v) for v in hits.values())
+    return {"false_per_10_min": 10.0 * false / max(minutes, 1e-9),
+            "detection": sum(sum(v) for v in hits.values()) / max(n, 1),
+            "detection_min": min((float(np.mean(v)) for v in hits.values()), default=0.0),
             "wrong_command": wrong / max(n, 1), "minutes": minutes, "clips": n}  # fmt: skip
 
 
@@ -168,9 +188,9 @@ def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis)
 
 
 def _fewest_false(points: list[dict[str, float]], floor: float) -> dict[str, float]:
-    """The point with detection >= ``floor`` and the fewest false commands (ties: more detection,
-    then the shorter hysteresis, the smaller margin, the farther tiers)."""
-    ok = [g for g in points if g["detection"] >= floor - 1e-9]
+    """The point whose worst command's detection is >= ``floor`` with the fewest false commands
+    (ties: more detection, then the shorter hysteresis, the smaller margin, the farther tiers)."""
+    ok = [g for g in points if g["detection_min"] >= floor - 1e-9]
     return min(ok, key=lambda g: (g["false_per_10_min"], -g["detection"], g["very_far_agree"], g["far_agree"],
                                   g["margin"], -g["very_far_m"], -g["far_m"]))  # fmt: skip
 
@@ -185,11 +205,11 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
     plain = score(seqs, classes, FarHysteresis(math.inf, AGREE))
     grid = [_point(seqs, classes, FarHysteresis(far_m, k, margin))
             for far_m in FAR_GRID_M for k in FAR_AGREE_GRID for margin in MARGIN_GRID]  # fmt: skip
-    stage1 = _fewest_false(grid, plain["detection"] - DETECTION_BUDGET)
+    stage1 = _fewest_false(grid, min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET))
     near = FarHysteresis(stage1["far_m"], int(stage1["far_agree"]), stage1["margin"])
     very_far = [stage1] + [_point(seqs, classes, FarHysteresis(near.far_m, near.far_agree, near.margin, vm, k))
                            for vm in VERY_FAR_GRID_M for k in VERY_FAR_AGREE_GRID]  # fmt: skip
-    best = _fewest_false(very_far, stage1["detection"] - VERY_FAR_BUDGET)
+    best = _fewest_false(very_far, stage1["detection_min"] - VERY_FAR_BUDGET)
     return {
         "far_m": best["far_m"], "far_agree": best["far_agree"], "margin": best["margin"],
         "very_far_m": best["very_far_m"], "very_far_agree": best["very_far_agree"],

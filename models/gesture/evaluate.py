@@ -38,7 +38,15 @@ from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
 from models.gesture.baselines import BASELINES, flatten, make_baseline
 from models.gesture.features import FEATURE_SETS, WINDOW_SAMPLES
 from models.gesture.lstm import load_model
-from models.gesture.synth import LEAD_IN_S, STREAM_KINDS, build_windows, idle_stream, sample_subject
+from models.gesture.synth import (
+    ATTEMPT_HOLD_S,
+    LEAD_IN_S,
+    OBEY_WITHIN_S,
+    STREAM_KINDS,
+    build_windows,
+    idle_stream,
+    sample_subject,
+)
 
 SEED_002_TABLE_2 = {  # precision, recall, F1 as published (seed 002 Table 2)
     "LR": (0.866, 0.863, 0.862), "LDA": (0.9135, 0.883, 0.879), "KNN": (0.871, 0.842, 0.838),
@@ -147,8 +155,6 @@ def command_detection(recogniser: NeuralGestureRecogniser, seed: int, clips_per_
     return out
 
 
-ATTEMPT_HOLD_S = 2.0  # [s] a command attempt holds the gesture this long (issue 15)
-OBEY_WITHIN_S = 3.0  # [s] and counts as obeyed when its command fires this soon after it starts
 TARGET_OBEYED = 0.95
 TARGET_OBEYED_TURNED = 0.85  # facing ±45° away
 
@@ -191,6 +197,18 @@ def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: in
     return out
 
 
+def merged_idle_f1(classes: Sequence[str], y: np.ndarray, pred: np.ndarray) -> tuple[float, dict[str, float]]:
+    """Macro F1 with every non-command class (standing, walking, other) merged into one
+    "no command" class: a command recogniser's figure, blind to standing vs other motion.
+    Returns (macro F1, per merged class F1)."""
+    from agribot.gestures import IDLE_CLASSES
+
+    names = [c for c in classes if c not in IDLE_CLASSES] + ["(no command)"]
+    to = np.array([names.index(c) if c not in IDLE_CLASSES else len(names) - 1 for c in classes])
+    f1 = _prf(to[y], to[pred], len(names))[2]
+    return float(f1.mean()), {n: round(float(v), 4) for n, v in zip(names, f1, strict=True)}
+
+
 def _prf(y: np.ndarray, p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pr, rc, f1, _ = precision_recall_fscore_support(y, p, labels=list(range(n)), zero_division=0)
     return pr, rc, f1
@@ -224,6 +242,7 @@ def card_metrics(weights: Path, seed: int = 0, clips_per_class: int = 40,
         "macro_precision": round(float(pr.mean()), 4),
         "macro_recall": round(float(rc.mean()), 4),
         "macro_f1": round(float(f1.mean()), 4),
+        "macro_f1_commands_vs_no_command": round(merged_idle_f1(model.classes, test.labels, pred)[0], 4),
         "per_class_f1": {c: round(float(v), 4) for c, v in zip(model.classes, f1, strict=True)},
         "false_commands_per_10_min": {k: round(float(fcr[k]), 2) for k in (*STREAM_KINDS, "all")},
         "false_commands_by_distance": fcr["by_distance"],
@@ -298,6 +317,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     con.print(table)
     verdict = "meets" if f1.mean() >= TARGET_MACRO_F1 else "MISSES"
     con.print(f"macro F1 {f1.mean():.3f} {verdict} the target {TARGET_MACRO_F1} (seed 002 LSTM: 0.90)")
+    merged, merged_per = merged_idle_f1(classes, test.labels, pred)
+    con.print(f"macro F1 with standing/walking/other merged into one no-command class: {merged:.3f} "
+              f"({', '.join(f'{c} {v:.3f}' for c, v in merged_per.items())})")  # fmt: skip
     cm = confusion_matrix(test.labels, pred, labels=list(range(len(classes))))
     _print_confusion(con, "LSTM confusion (rows: truth)", list(classes), list(classes), cm)
     bands = {}
@@ -310,6 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "per_class": {c: {"precision": float(a), "recall": float(b), "f1": float(f), "support": int(n)}
                       for c, a, b, f, n in zip(classes, pr, rc, f1, support, strict=True)},
         "macro": {"precision": float(pr.mean()), "recall": float(rc.mean()), "f1": float(f1.mean())},
+        "macro_f1_commands_vs_no_command": merged,
         "f1_by_distance": bands,
         "confusion": cm.tolist(),
     }  # fmt: skip

@@ -17,8 +17,13 @@ the robot would see it (random stream ``[seed, 8, action, subject, trial, copy]`
   a random camera height, pitch and lens and random pixel/depth noise and dropouts, as the
   synthetic clips are (:mod:`models.gesture.synth`).
 
-Windows: 1 s at 10 Hz every ``stride`` samples, labelled only when the whole window lies in
-the central 80 % of the clip (the clips start and end at rest); unreadable windows dropped.
+The view holds the clip's first frame for :data:`REST_S` before it and its last frame after
+it (with a centimetre of postural sway), as a person stands before and after a movement.
+Windows: 1 s at 10 Hz every ``stride`` samples, labelled by the arm motion in them (the true
+wrist speed relative to the pelvis, before the camera, mean over the window): at most
+:data:`STILL_M_S` -> ``standing`` (real people standing still are not ``other``), at least
+:data:`MOVING_M_S` -> the clip's class, in between left out; unreadable windows dropped, and
+of the standing windows only :data:`STILL_KEEP` kept.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ import numpy as np
 from agribot.gestures import IDLE_CLASSES, NON_COMMAND
 from agribot.sim.camera import view_through_camera
 from agribot.skeleton import Joint
-from models.gesture.features import WINDOW_SAMPLES, arms_readable
+from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable
 from models.gesture.real import TRAIN_SUBJECTS, UTD_VOCABULARY, place, resample_to
 from models.gesture.synth import HFOV_MARGIN, WindowSet, _camera_and_perception, _WindowParts
 from models.realdata import data_root, load_utd_mhad, utd_mhad_files
@@ -41,7 +46,11 @@ SCALE_RANGE = (0.72, 1.12)
 TEMPO_RANGE = (0.8, 1.25)
 NEAR_M, FAR_M = (1.3, 4.0), (4.0, 8.0)
 FACING_DEG = 60.0
-EDGE = 0.1  # fraction of each clip's duration at either end left unlabelled
+REST_S = 1.2  # [s] the first / last frame held before / after the clip
+SWAY_M = 0.01  # [m] postural sway amplitude while held
+STILL_M_S = 0.2  # [m/s] mean wrist speed (relative to the pelvis) at most this: a standing window
+MOVING_M_S = 0.5  # [m/s] at least this: a window of the clip's movement
+STILL_KEEP = 0.3  # share of the standing windows kept (the held ends give many alike)
 SUBJECT_OFFSET = 10_000  # real subject ids in a WindowSet: 10_000 + subject (apart from synthetic ids)
 
 
@@ -71,15 +80,36 @@ def _finite_joints(frames: np.ndarray) -> np.ndarray:
     return xyz
 
 
-def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def arm_motion(xyz: np.ndarray) -> np.ndarray:
+    """Per-sample arm motion [m/s]: the faster wrist's speed relative to the pelvis, (T, 17, 3)
+    at 10 Hz -> (T,) (the first sample repeats the second)."""
+    pelvis = 0.5 * (xyz[:, Joint.LEFT_HIP] + xyz[:, Joint.RIGHT_HIP])
+    wrists = xyz[:, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST]] - pelvis[:, None]
+    v = np.linalg.norm(np.diff(wrists, axis=0), axis=-1).max(axis=-1) * RATE_HZ
+    return np.concatenate([v[:1], v]) if len(v) else np.zeros(len(xyz))
+
+
+def _held(xyz: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` samples of the pose ``xyz`` (17, 3) with a slow sway of the whole body [m]."""
+    t = np.arange(n) / RATE_HZ
+    f, ph = float(rng.uniform(0.2, 0.5)), rng.uniform(0.0, 2.0 * np.pi, 2)
+    sway = SWAY_M * np.stack([np.sin(2 * np.pi * f * t + ph[0]), np.sin(2 * np.pi * f * t + ph[1]),
+                              np.zeros(n)], axis=-1)  # fmt: skip
+    return xyz[None] + sway[:, None, :]
+
+
+def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """One random robot's-eye view (module docstring) of a real clip: ``times`` (N,) [s],
     ``frames`` (N, 17, 4) robot frame (:meth:`models.realdata.Recording.coco_robot`) ->
-    perceived (T, 17, 4) at 10 Hz."""
+    (perceived frames (T, 17, 4) at 10 Hz, true arm motion (T,) [m/s]), the clip held still
+    for :data:`REST_S` at either end."""
     tempo = float(rng.uniform(*TEMPO_RANGE))
     _, grid = resample_to(np.asarray(times) / tempo, frames)
     xyz = _finite_joints(grid)
     if not np.isfinite(xyz).all():
-        return np.empty((0, 17, 4))
+        return np.empty((0, 17, 4)), np.empty(0)
+    rest = round(REST_S * RATE_HZ)
+    xyz = np.concatenate([_held(xyz[0], rest, rng), xyz, _held(xyz[-1], rest, rng)])
     ankles = xyz[:, [Joint.LEFT_ANKLE, Joint.RIGHT_ANKLE], 2]
     floor = float(np.min(ankles)) - 0.08  # ankle joints sit about 8 cm above the floor
     pelvis = 0.5 * (xyz[:, Joint.LEFT_HIP] + xyz[:, Joint.RIGHT_HIP])
@@ -95,7 +125,46 @@ def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generat
     rotated = placed.copy()
     rotated[..., 0] = c * placed[..., 0] - s * placed[..., 1]
     rotated[..., 1] = s * placed[..., 0] + c * placed[..., 1]
-    return view_through_camera(rotated, camera, perception, rng, None)
+    return view_through_camera(rotated, camera, perception, rng, None), arm_motion(xyz)
+
+
+#: COCO-17 left/right joint pairs (eyes, ears, shoulders, elbows, wrists, hips, knees, ankles).
+LR_PAIRS = ((1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14), (15, 16))
+RIGHT_ARM = (Joint.RIGHT_SHOULDER, Joint.RIGHT_ELBOW, Joint.RIGHT_WRIST)
+LEFT_ARM = (Joint.LEFT_SHOULDER, Joint.LEFT_ELBOW, Joint.LEFT_WRIST)
+BOTH_LAG = 1  # [samples at 30 Hz] the mirrored arm trails the real one a little
+
+
+def _midline(frames: np.ndarray) -> np.ndarray:
+    """Per-frame y [m] of the body's midline (between the shoulders). (T, 17, 4) -> (T, 1)."""
+    return 0.5 * (frames[:, Joint.LEFT_SHOULDER, 1] + frames[:, Joint.RIGHT_SHOULDER, 1])[:, None]
+
+
+def mirrored(frames: np.ndarray) -> np.ndarray:
+    """The whole body mirrored about its sagittal plane (a person facing the sensor): y about
+    the shoulders' midline, left and right joints swapped. A real right-hand wave becomes a
+    real left-hand wave. (T, 17, 4) robot frame -> the same shape."""
+    out = np.array(frames, dtype=np.float64, copy=True)
+    out[..., 1] = 2.0 * _midline(frames) - frames[..., 1]
+    for a, b in LR_PAIRS:
+        out[:, [a, b]] = out[:, [b, a]]
+    return out
+
+
+def both_arms(frames: np.ndarray) -> np.ndarray:
+    """The right arm's movement copied, mirrored, onto the left arm (trailing by
+    :data:`BOTH_LAG` frames): a real right-hand wave becomes a real both-hands wave."""
+    out = np.array(frames, dtype=np.float64, copy=True)
+    src = np.concatenate([frames[:1].repeat(BOTH_LAG, 0), frames[:-BOTH_LAG]]) if BOTH_LAG else frames
+    mid = _midline(src)
+    for left, right in zip(LEFT_ARM, RIGHT_ARM, strict=True):
+        out[:, left] = src[:, right]
+        out[:, left, 1] = 2.0 * mid[:, 0] - src[:, right, 1]
+    return out
+
+
+#: Command classes made from a real right-hand wave (the only real command in the training data).
+WAVE_VARIANTS = {"right_hand_wave": None, "left_hand_wave": mirrored, "both_hands_wave": both_arms}
 
 
 def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int = 2,
@@ -118,27 +187,45 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
         raise RealDataMissingError(f"{folder}: UTD-MHAD skeletons not found (set --data or AGRIBOT_DATA, "
                                    f"or train without real data: --real-copies 0)")  # fmt: skip
     index = {c: i for i, c in enumerate(classes)}
+    if "standing" not in index:
+        raise ValueError("real training windows need the class 'standing' (a real person at rest)")
+    standing = index["standing"]
     parts = _WindowParts()
-    T = WINDOW_SAMPLES
     for a, s, t, path in utd_mhad_files(root):
-        label = utd_label(a)
-        if s not in subjects or label not in index:
+        if s not in subjects:
             continue
         rec = load_utd_mhad(path)
-        frames = rec.coco_robot()
-        for k in range(copies * (command_factor if label not in IDLE_CLASSES else 1)):
-            view = augmented_view(rec.times, frames, np.random.default_rng([seed, 8, a, s, t, k]))
-            n = len(view)
-            lo, hi = math.ceil(EDGE * n), math.floor((1.0 - EDGE) * n)
-            starts = np.arange(lo, hi - T + 1, stride)
-            if not len(starts):
-                continue
-            windows = np.stack([view[i:i + T] for i in starts])
-            windows = windows[arms_readable(windows)]
-            if len(windows):
-                parts.add(windows, np.full(len(windows), index[label]), SUBJECT_OFFSET + s)
+        label = utd_label(a)
+        variants = [(label, rec.coco_robot(), 0)]
+        if label == "right_hand_wave":  # mirrored into the other wave commands
+            variants = [(name, fn(variants[0][1]) if fn else variants[0][1], vi)
+                        for vi, (name, fn) in enumerate(WAVE_VARIANTS.items())]  # fmt: skip
+        for label, frames, vi in variants:
+            if label in index:
+                _add_views(parts, rec.times, frames, label, index, standing, (seed, a, s, t, vi),
+                           copies * (command_factor if label not in IDLE_CLASSES else 1), stride)  # fmt: skip
     if not parts.feats:
         raise RealDataMissingError(f"{folder}: no UTD-MHAD clip of subjects {tuple(subjects)} found")
     f, y, sid, d, _ = parts.arrays()
     return WindowSet(f, y, sid, d, tuple(classes))
+
+
+def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label: str, index: dict[str, int],
+               standing: int, key: tuple[int, ...], n_views: int, stride: int) -> None:  # fmt: skip
+    """``n_views`` random views of one real clip, windowed and labelled by arm motion, into ``parts``."""
+    seed, a, s, t, vi = key
+    T = WINDOW_SAMPLES
+    for k in range(n_views):
+        rng_key = [seed, 8, a, s, t, k] if vi == 0 else [seed, 8, a, s, t, k, vi]
+        view, motion = augmented_view(times, frames, np.random.default_rng(rng_key))
+        starts = np.arange(0, len(view) - T + 1, stride)
+        if not len(starts):
+            continue
+        energy = np.array([motion[i + 1:i + T].mean() for i in starts])
+        ys = np.where(energy >= MOVING_M_S, index[label], np.where(energy <= STILL_M_S, standing, -1))
+        windows = np.stack([view[i:i + T] for i in starts])
+        thin = np.random.default_rng([*rng_key[:6], 9, vi]).random(len(ys)) < STILL_KEEP
+        keep = arms_readable(windows) & (ys >= 0) & ((ys != standing) | thin)
+        if keep.any():
+            parts.add(windows[keep], ys[keep], SUBJECT_OFFSET + s)
 

@@ -362,6 +362,8 @@ class WindowSet:
 
 SPLIT_STREAMS = {"train": 1, "test": 2}
 LEAD_IN_S = 1.0  # [s] a command clip's first frame held before it, so a full window exists at the onset
+ATTEMPT_HOLD_S = 2.0  # [s] a command attempt holds the gesture this long (issue 15)
+OBEY_WITHIN_S = 3.0  # [s] and is obeyed when its command fires this soon after the movement starts
 
 
 def command_clip_frames(label: str, rng: np.random.Generator, subjects: Sequence[Subject],

@@ -52,8 +52,8 @@ class TrainConfig:
     val_fraction: float = 0.25
     threads: int = 1
     input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
-    real_copies: int = 6  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
-    real_command_factor: int = 3  # extra views of the real command clips (right-hand waves)
+    real_copies: int = 4  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
+    real_command_factor: int = 4  # views of a real command clip (right-hand wave) per view of other real motion
 
 
 @dataclass
@@ -171,6 +171,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="do not train: calibrate the weights at --out, store the result in them, rewrite the card")
     p.add_argument("--card-only", action="store_true",
                    help="do not train: re-measure the weights at --out and rewrite their model card")
+    p.add_argument("--extend", nargs="+", default=None, metavar="GESTURE",
+                   help="do not retrain: add these registered gestures to --base as new output rows "
+                        "(models/gesture/extend.py, a few minutes), write --out and compare both side by side")
+    p.add_argument("--base", type=Path, default=DEFAULT_WEIGHTS, help="weights to extend (default: the shipped)")
+    p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
+                   help="import this first (a file or module that registers gestures); repeatable")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -178,6 +184,10 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Train, save ``--out`` and its model card ``--out`` with ``.md``; returns 0."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
+    for plugin in args.plugin:
+        load_plugin(plugin)
+    if args.extend:
+        return _extend_main(args, argv)
     classes = tuple(args.classes) if args.classes else tuple(GESTURES)
     unknown = [c for c in classes if c not in GESTURES]
     if unknown:
@@ -256,6 +266,73 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def load_plugin(spec: str) -> None:
+    """Import a gesture plugin: a ``.py`` file path or an importable module name."""
+    import importlib
+    import importlib.util
+
+    if spec.endswith(".py"):
+        path = Path(spec)
+        if not path.is_file():
+            raise SystemExit(f"agribot: plugin {spec}: no such file")
+        mod_spec = importlib.util.spec_from_file_location(f"agribot_plugin_{path.stem}", path)
+        assert mod_spec is not None and mod_spec.loader is not None
+        module = importlib.util.module_from_spec(mod_spec)
+        sys.modules[mod_spec.name] = module
+        mod_spec.loader.exec_module(module)
+    else:
+        importlib.import_module(spec)
+
+
+def _extend_main(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    """``--extend``: new output rows on ``--base``, saved to ``--out``, compared side by side."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from models.gesture.extend import compare, extend
+    from models.gesture.lstm import load_model
+
+    con = Console()
+    if args.out.resolve() == args.base.resolve():
+        con.print(f"agribot train gesture --extend: --out must differ from --base ({args.base})")
+        return 2
+    try:
+        result = extend(load_model(args.base), args.extend, seed=args.seed)
+    except ValueError as exc:
+        con.print(f"agribot train gesture --extend: {exc}")
+        return 2
+    result.model.meta["extended"]["command"] = reproducing_command(argv)
+    result.model.meta["extended"]["seconds"] = round(result.seconds, 1)
+    save_model(result.model, args.out)
+    con.print(f"extended {args.base} with {', '.join(args.extend)} in {result.seconds:.1f} s "
+              f"(training windows: {result.windows}); wrote {args.out}")  # fmt: skip
+    metrics: dict[str, object] = {}
+    if not args.no_eval:
+        t0 = time.perf_counter()
+        fig = compare(str(args.base), str(args.out), seed=args.seed)
+        table = Table(title="Base classes, base vs extended weights (same held-out people, clips and streams)")
+        for col in ("figure", "base", "extended", "change"):
+            table.add_column(col, justify="left" if col == "figure" else "right")
+        b, e = fig["base"], fig["extended"]
+        rows = [("macro F1 (base classes)", b["macro_f1_base_classes"], e["macro_f1_base_classes"]),
+                ("false commands / 10 min", b["false_commands_per_10_min"], e["false_commands_per_10_min"])]
+        rows += [(f"detection {c}", v, e["command_detection"][c]) for c, v in b["command_detection"].items()]  # type: ignore[union-attr,index]
+        for name, x, y in rows:
+            table.add_row(name, f"{x:.3f}", f"{y:.3f}", f"{float(y) - float(x):+.3f}")  # type: ignore[arg-type]
+        for c, v in e["new_class_detection"].items():  # type: ignore[union-attr]
+            table.add_row(f"detection {c} (new)", "-", f"{v:.3f}", "")
+        con.print(table)
+        worst = max(abs(float(y) - float(x)) for _, x, y in rows)  # type: ignore[arg-type]
+        con.print(f"largest change of a base figure {worst:.3f} -> {'meets' if worst <= 0.01 + 1e-9 else 'MISSES'} "
+                  f"<= 0.01 (compared in {time.perf_counter() - t0:.0f} s)")  # fmt: skip
+        metrics = {"extension_comparison": fig}
+        result.model.meta["extended"]["comparison"] = fig
+        save_model(result.model, args.out)
+    write_card(args.out.with_suffix(".md"), result.model.meta, result.model.classes, metrics)
+    con.print(f"wrote {args.out.with_suffix('.md')}")
+    return 0
+
+
 OUTPUT_ONLY_FLAGS = {"--out": 1, "--no-eval": 0, "--quiet": 0}  # flags that do not change the weights: values
 
 
@@ -331,6 +408,13 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         + (f" Plus {cfg['hard_negative_clips']} extra `standing` clips each of a hand to the head, a hand to "
            "the face and reaching forward (`--hard-negatives`, training only)."
            if cfg.get("hard_negative_clips") else ""),
+        *([f"- Extended (`{meta['extended'].get('command', 'agribot train gesture --extend')}`, "
+           f"`models/gesture/extend.py`): the base weights' {len(meta['extended']['base_classes'])} classes frozen, "
+           f"new output rows for {', '.join(f'`{c}`' for c in meta['extended']['new_classes'])} fitted on "
+           f"{meta['extended']['clips_per_new_class']} synthetic clips each against a replay of "
+           f"{meta['extended']['replay_clips_per_class']} clips per base class in "
+           f"{meta['extended'].get('seconds', float('nan'))} s; the base's calibration kept. The lines below "
+           "describe the base weights."] if meta.get("extended") else []),
         f"- Validation (unseen training-split subjects): loss {meta['val_loss']:.4f}, "
         f"accuracy {meta['val_acc']:.4f}.",
         *_streaming_lines(meta),
@@ -338,7 +422,10 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "and held still (seed 002 Fig. 7b). Holding something in front at chest height looks the same.",
         "",
     ]
-    if metrics:
+    if metrics and "macro_f1" not in metrics:
+        lines += ["## Measured by `agribot train gesture --extend` (base vs extended, held-out synthetic people)", "",
+                  "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
+    elif metrics:
         fc = metrics["false_commands_per_10_min"]["all"]  # type: ignore[index]
         target = metrics["false_command_target_per_10_min"]
         people = metrics.get("false_command_people_per_kind", 1)
@@ -353,7 +440,10 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
                       f"commands fired {real['commands_fired']} (target 0.90); false commands per minute of "
                       f"non-command motion {real['false_per_min']} (target UTD-MHAD <= 0.5; navigate/return "
                       f"{real['false_per_min_by_command_utd_mhad']}, each <= 0.1)."]  # fmt: skip
-        lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
+        merged = metrics.get("macro_f1_commands_vs_no_command")
+        lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95"
+                  + (f"; {merged} with standing, walking and other merged into one no-command class" if merged else "")
+                  + "); false commands per 10 simulated minutes "
                   f"of standing/walking/harvesting/gesticulating ({people} unseen people x "
                   f"{metrics['false_command_minutes_per_kind'] / people:g} min per kind) {fc} (target <= {target}: "
                   f"{'meets' if fc <= target else 'MISSES'}); commands detected on held-out gesture clips "

@@ -1,0 +1,63 @@
+"""Extending trained gesture weights with a new class (models/gesture/extend.py): the base
+classes' rows and everything below them stay exactly as they were."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from agribot.gestures import GESTURES, GestureSpec, GestureStyle, register_gesture
+from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+from agribot.sim.body import BodyDims
+from models.gesture.extend import extend, hidden_features
+from models.gesture.lstm import load_model
+
+TOY = "zz_test_extend_hands_on_head"  # a name no user would pick
+
+
+def _hands_on_head(t: float, style: GestureStyle, d: BodyDims):  # type: ignore[no-untyped-def]
+    a = d.arm_length
+    w = min(1.0, t / 0.5)
+    return (0.05 * a, -0.25 * a, (-0.9 + 1.5 * w) * a), (0.05 * a, 0.25 * a, (-0.9 + 1.5 * w) * a)
+
+
+@pytest.fixture
+def toy() -> Iterator[str]:
+    register_gesture(GestureSpec(TOY, "pause", _hands_on_head, "test only: both hands on the head"))
+    yield TOY
+    GESTURES.pop(TOY, None)  # only what this test added
+
+
+def test_extension_adds_a_row_and_leaves_every_base_logit_unchanged(toy: str) -> None:
+    torch.manual_seed(0)
+    base = load_model(DEFAULT_WEIGHTS)
+    result = extend(base, [toy], seed=0, clips=6, replay_clips=2, subjects=6, steps=30)
+    model = result.model
+    assert model.classes == (*base.classes, toy)
+    assert model.meta["extended"]["new_classes"] == [toy]
+    assert result.windows[toy] > 0
+    feats = np.random.default_rng(0).normal(size=(16, 10, 56)).astype(np.float32)
+    with torch.inference_mode():
+        x = torch.from_numpy(base.standardise(feats))
+        old = base.net(x).numpy()
+        new = model.net(x).numpy()
+    assert np.allclose(new[:, :len(base.classes)], old, atol=1e-6)
+    assert np.allclose(hidden_features(model, feats), hidden_features(base, feats))
+
+
+def test_extension_refuses_a_class_it_already_has_or_does_not_know() -> None:
+    base = load_model(DEFAULT_WEIGHTS)
+    still = "zz_test_extend_motionless"
+    register_gesture(GestureSpec(still, None, None, "test only: no motion"))
+    with pytest.raises(ValueError, match="already"):
+        extend(base, [base.classes[0]], clips=1)
+    with pytest.raises(ValueError, match="unknown gesture"):
+        extend(base, ["no_such_gesture_zz"], clips=1)
+    try:
+        with pytest.raises(ValueError, match="no synthesised motion"):
+            extend(base, [still], clips=1)
+    finally:
+        GESTURES.pop(still, None)
