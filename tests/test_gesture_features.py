@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from agribot.core.body import Body, BodyDims, body_to_world
 from agribot.gestures import GestureStyle, gesture_posture
-from agribot.sim.body import Body, BodyDims, body_to_world
 from agribot.sim.locomotion import idle_posture
 from models.gesture.features import (
     FEATURE_NAMES,

@@ -1,5 +1,5 @@
 """Gestures see skeletons with world-parallel axes: the robot's own turning is not the person's
-motion (agribot.wiring.heading_aligned, wired in agribot.runtime)."""
+motion (agribot.core.frames.heading_aligned, applied by agribot.stack)."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import math
 
 import numpy as np
 
+from agribot.core.frames import heading_aligned
 from agribot.mission import Perception, parse_mission
 from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import NeuralGestureRecogniser
 from agribot.runtime import MissionRunner
-from agribot.wiring import heading_aligned
 from models.gesture.synth import make_clip, sample_subject
 from tests.test_gesture_recogniser import CLEAR_VIEW
 

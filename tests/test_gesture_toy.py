@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import torch
 
+from agribot.core.body import BodyDims
 from agribot.gestures import GESTURES, GestureSpec, GestureStyle, default_command_map, register_gesture
 from agribot.mission import Camera, Perception, parse_mission
 from agribot.recognisers.gesture import NeuralGestureRecogniser
-from agribot.sim.body import BodyDims
 from models.gesture.lstm import save_model
 from models.gesture.synth import build_windows, make_clip, sample_subject
 from models.gesture.train import TrainConfig, fit

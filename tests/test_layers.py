@@ -123,8 +123,6 @@ def test_the_stack_steps_on_a_recording_without_simulator_or_training(tmp_path: 
              depth=np.stack([depth_image(k, d) for k, d in zip(keypoints, depths, strict=True)]))  # fmt: skip
     tree = _copy_tree(tmp_path / "robot", drop=ABSENT)
     assert not (tree / "agribot" / "sim").exists() and not (tree / "models" / "activity" / "synth.py").exists()
-    gestures = tree / "agribot" / "gestures.py"  # issue 15 moves its body import to agribot.core.body
-    gestures.write_text(gestures.read_text().replace("from agribot.sim.body import", "from agribot.core.body import"))
     spec = mission.model_dump(mode="json", by_alias=True, exclude={"workers", "perception"})
     env = {**os.environ, "PYTHONPATH": str(tree)}
     result = subprocess.run([sys.executable, "-c", REPLAY, str(tmp_path / "rec.npz"), json.dumps(spec)], cwd=tree,

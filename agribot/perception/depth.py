@@ -12,7 +12,7 @@ Estimated (plain video, no depth image), in order of preference:
    (Z where it has no metric landmark).
 2. An assumed body height H (default :data:`ASSUMED_BODY_HEIGHT`): the summed pixel length of
    the visible torso (shoulder-hip), thigh and shank segments against their anthropometric
-   lengths (agribot.sim.body, Drillis & Contini): Z = f Σ L_m / Σ L_px with f = (fx + fy) / 2,
+   lengths (agribot.core.body, Drillis & Contini): Z = f Σ L_m / Σ L_px with f = (fx + fy) / 2,
    the same Z for every joint. Leaning or turned bodies foreshorten segments: the estimate
    then reads too far. A worker whose height differs from H by k % is misjudged by k %.
 """

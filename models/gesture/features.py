@@ -43,7 +43,7 @@ import warnings
 
 import numpy as np
 
-from agribot.skeleton import NUM_JOINTS, Joint
+from agribot.core.skeleton import NUM_JOINTS, Joint
 
 WINDOW_S = 1.0  # seed 002 t_movement [s]
 RATE_HZ = 10.0  # the runtime's tick rate; the window is resampled to it [Hz]

@@ -52,6 +52,8 @@ class TrainConfig:
     val_fraction: float = 0.25
     threads: int = 1
     input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
+    real_copies: int = 4  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
+    real_command_factor: int = 4  # views of a real command clip (right-hand wave) per view of other real motion
 
 
 @dataclass
@@ -60,6 +62,15 @@ class TrainResult:
     history: list[dict[str, float]] = field(default_factory=list)
     best_epoch: int = 0
     seconds: float = 0.0
+
+
+def concat_windows(a: WindowSet, b: WindowSet) -> WindowSet:
+    """Two window sets of the same classes as one (raw windows dropped)."""
+    if a.classes != b.classes:
+        raise ValueError(f"window sets of different classes: {a.classes} vs {b.classes}")
+    cat = np.concatenate
+    return WindowSet(cat([a.features, b.features]), cat([a.labels, b.labels]), cat([a.subjects, b.subjects]),
+                     cat([a.distance, b.distance]), a.classes)  # fmt: skip
 
 
 def subject_split(subjects: np.ndarray, fraction: float, seed: int) -> np.ndarray:
@@ -145,6 +156,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--input-noise", type=float, default=d.input_noise,
                    help="σ of Gaussian noise on standardised features while training")
     p.add_argument("--threads", type=int, default=d.threads)
+    p.add_argument("--real-copies", type=int, default=d.real_copies,
+                   help="random views of each real UTD-MHAD training clip (subjects s1-s5); 0: synthetic only")
+    p.add_argument("--real-command-factor", type=int, default=d.real_command_factor,
+                   help="views of a real command clip (right-hand wave) per view of other real motion")
+    p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA or ../shared/data)")
     p.add_argument("--classes", nargs="+", default=None,
                    help="gesture classes (default: the whole registered vocabulary)")
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS)
@@ -155,6 +171,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="do not train: calibrate the weights at --out, store the result in them, rewrite the card")
     p.add_argument("--card-only", action="store_true",
                    help="do not train: re-measure the weights at --out and rewrite their model card")
+    p.add_argument("--extend", nargs="+", default=None, metavar="GESTURE",
+                   help="do not retrain: add these registered gestures to --base as new output rows "
+                        "(models/gesture/extend.py, a few minutes), write --out and compare both side by side")
+    p.add_argument("--base", type=Path, default=DEFAULT_WEIGHTS, help="weights to extend (default: the shipped)")
+    p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
+                   help="import this first (a file or module that registers gestures); repeatable")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -162,6 +184,10 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Train, save ``--out`` and its model card ``--out`` with ``.md``; returns 0."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
+    for plugin in args.plugin:
+        load_plugin(plugin)
+    if args.extend:
+        return _extend_main(args, argv)
     classes = tuple(args.classes) if args.classes else tuple(GESTURES)
     unknown = [c for c in classes if c not in GESTURES]
     if unknown:
@@ -171,7 +197,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          stream_seconds=args.stream_seconds, hard_negative_clips=args.hard_negatives,
                          feature_set=args.features,
                          max_epochs=args.max_epochs, threads=args.threads,
-                         input_noise=args.input_noise)  # fmt: skip
+                         input_noise=args.input_noise, real_copies=args.real_copies,
+                         real_command_factor=args.real_command_factor)  # fmt: skip
     if args.calibrate_only or args.card_only:
         from models.gesture.evaluate import card_metrics
         from models.gesture.lstm import load_model
@@ -189,9 +216,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
                          config.stride, stream_seconds=config.stream_seconds,
                          hard_negative_clips=config.hard_negative_clips)  # fmt: skip
+    n_synth = len(data.labels)
+    if config.real_copies > 0:
+        from models.gesture.realtrain import RealDataMissingError, real_windows
+
+        try:
+            real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
+                                command_factor=config.real_command_factor)  # fmt: skip
+        except RealDataMissingError as exc:
+            print(f"agribot train gesture: {exc}", file=sys.stderr)
+            return 2
+        data = concat_windows(data, real)
     gen_s = time.perf_counter() - t0
-    print(f"generated {len(data.labels)} windows from {config.clips_per_class} clips/class "
-          f"x {len(classes)} classes, {config.subjects} subjects in {gen_s:.1f} s")  # fmt: skip
+    print(f"generated {n_synth} synthetic windows from {config.clips_per_class} clips/class "
+          f"x {len(classes)} classes, {config.subjects} subjects, and {len(data.labels) - n_synth} windows "
+          f"of real UTD-MHAD s1-s5 motion in {gen_s:.1f} s")  # fmt: skip
     result = fit(data, config, log)
     hist = result.history[result.best_epoch - 1]
     meta = {
@@ -200,6 +239,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seed": config.seed,
         "config": config.__dict__,
         "windows": len(data.labels),
+        "real_windows": len(data.labels) - n_synth,
+        "real_split": {"train": "UTD-MHAD s1-s5 (all 27 actions)", "evaluation_only": "UTD-MHAD s6-s8, UTKinect"},
         "class_counts": dict(zip(classes, np.bincount(data.labels, minlength=len(classes)).tolist(), strict=True)),
         "epochs_run": len(result.history),
         "best_epoch": result.best_epoch,
@@ -222,6 +263,73 @@ def main(argv: Sequence[str] | None = None) -> int:
         metrics = card_metrics(args.out, seed=config.seed, minutes=CARD_MINUTES)
     write_card(args.out.with_suffix(".md"), meta, classes, metrics)
     print(f"wrote {args.out.with_suffix('.md')}")
+    return 0
+
+
+def load_plugin(spec: str) -> None:
+    """Import a gesture plugin: a ``.py`` file path or an importable module name."""
+    import importlib
+    import importlib.util
+
+    if spec.endswith(".py"):
+        path = Path(spec)
+        if not path.is_file():
+            raise SystemExit(f"agribot: plugin {spec}: no such file")
+        mod_spec = importlib.util.spec_from_file_location(f"agribot_plugin_{path.stem}", path)
+        assert mod_spec is not None and mod_spec.loader is not None
+        module = importlib.util.module_from_spec(mod_spec)
+        sys.modules[mod_spec.name] = module
+        mod_spec.loader.exec_module(module)
+    else:
+        importlib.import_module(spec)
+
+
+def _extend_main(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    """``--extend``: new output rows on ``--base``, saved to ``--out``, compared side by side."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from models.gesture.extend import compare, extend
+    from models.gesture.lstm import load_model
+
+    con = Console()
+    if args.out.resolve() == args.base.resolve():
+        con.print(f"agribot train gesture --extend: --out must differ from --base ({args.base})")
+        return 2
+    try:
+        result = extend(load_model(args.base), args.extend, seed=args.seed)
+    except ValueError as exc:
+        con.print(f"agribot train gesture --extend: {exc}")
+        return 2
+    result.model.meta["extended"]["command"] = reproducing_command(argv)
+    result.model.meta["extended"]["seconds"] = round(result.seconds, 1)
+    save_model(result.model, args.out)
+    con.print(f"extended {args.base} with {', '.join(args.extend)} in {result.seconds:.1f} s "
+              f"(training windows: {result.windows}); wrote {args.out}")  # fmt: skip
+    metrics: dict[str, object] = {}
+    if not args.no_eval:
+        t0 = time.perf_counter()
+        fig = compare(str(args.base), str(args.out), seed=args.seed)
+        table = Table(title="Base classes, base vs extended weights (same held-out people, clips and streams)")
+        for col in ("figure", "base", "extended", "change"):
+            table.add_column(col, justify="left" if col == "figure" else "right")
+        b, e = fig["base"], fig["extended"]
+        rows = [("macro F1 (base classes)", b["macro_f1_base_classes"], e["macro_f1_base_classes"]),
+                ("false commands / 10 min", b["false_commands_per_10_min"], e["false_commands_per_10_min"])]
+        rows += [(f"detection {c}", v, e["command_detection"][c]) for c, v in b["command_detection"].items()]  # type: ignore[union-attr,index]
+        for name, x, y in rows:
+            table.add_row(name, f"{x:.3f}", f"{y:.3f}", f"{float(y) - float(x):+.3f}")  # type: ignore[arg-type]
+        for c, v in e["new_class_detection"].items():  # type: ignore[union-attr]
+            table.add_row(f"detection {c} (new)", "-", f"{v:.3f}", "")
+        con.print(table)
+        worst = max(abs(float(y) - float(x)) for _, x, y in rows)  # type: ignore[arg-type]
+        con.print(f"largest change of a base figure {worst:.3f} -> {'meets' if worst <= 0.01 + 1e-9 else 'MISSES'} "
+                  f"<= 0.01 (compared in {time.perf_counter() - t0:.0f} s)")  # fmt: skip
+        metrics = {"extension_comparison": fig}
+        result.model.meta["extended"]["comparison"] = fig
+        save_model(result.model, args.out)
+    write_card(args.out.with_suffix(".md"), result.model.meta, result.model.classes, metrics)
+    con.print(f"wrote {args.out.with_suffix('.md')}")
     return 0
 
 
@@ -279,12 +387,18 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "- Network: LSTM 64-128-64 (tanh), dropout 0.2 after the first two, dense 64-32 ReLU, "
         "softmax; Adam 1e-3, early stopping 20, LR x0.5 after 10, max 500 epochs (seed 002 §2.2.5); "
         f"ours: Gaussian noise σ {cfg.get('input_noise', 0.0):g} on the standardised inputs while training.",
-        f"- Data: synthetic only (`models/gesture/synth.py`), {cfg['clips_per_class']} clips per "
-        f"class from {cfg['subjects']} synthetic subjects (seed {meta['seed']}) plus "
-        f"{cfg['stream_seconds']:g} s of standing, walking and harvesting streams per 4 subjects, windows every "
-        f"{cfg['stride']} samples, balanced: {meta['windows']} windows "
-        f"({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
-        "Validation: 25 % of the subjects. No real recording was used for training.",
+        f"- Data: synthetic (`models/gesture/synth.py`), {cfg['clips_per_class']} clips per "
+        f"class from {cfg['subjects']} synthetic subjects (seed {meta['seed']}; class `other` from the "
+        "non-command movement library `agribot/sim/nocommand.py`) plus "
+        f"{cfg['stream_seconds']:g} s of standing, walking, harvesting and gesticulating streams per 4 subjects, "
+        f"windows every {cfg['stride']} samples, balanced"
+        + (f"; plus {meta.get('real_windows', 0)} windows of real people: UTD-MHAD subjects s1-s5, all 27 actions "
+           f"(a3 right-hand wave, a23 walking, the rest `other`), {cfg.get('real_copies', 0)} random robot's-eye "
+           f"views per clip ({cfg.get('real_command_factor', 1)}x for the waves; `models/gesture/realtrain.py`). "
+           "Split: UTD-MHAD s6-s8 and all of UTKinect are evaluation only, never trained, calibrated or chosen on"
+           if meta.get("real_windows") else "; no real recording was used")
+        + f": {meta['windows']} windows ({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
+        "Validation: 25 % of the subjects.",
         "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: a window needs "
         "both shoulders and elbows, wrists may be missing and are flagged per sample), camera "
         "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
@@ -294,6 +408,13 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         + (f" Plus {cfg['hard_negative_clips']} extra `standing` clips each of a hand to the head, a hand to "
            "the face and reaching forward (`--hard-negatives`, training only)."
            if cfg.get("hard_negative_clips") else ""),
+        *([f"- Extended (`{meta['extended'].get('command', 'agribot train gesture --extend')}`, "
+           f"`models/gesture/extend.py`): the base weights' {len(meta['extended']['base_classes'])} classes frozen, "
+           f"new output rows for {', '.join(f'`{c}`' for c in meta['extended']['new_classes'])} fitted on "
+           f"{meta['extended']['clips_per_new_class']} synthetic clips each against a replay of "
+           f"{meta['extended']['replay_clips_per_class']} clips per base class in "
+           f"{meta['extended'].get('seconds', float('nan'))} s; the base's calibration kept. The lines below "
+           "describe the base weights."] if meta.get("extended") else []),
         f"- Validation (unseen training-split subjects): loss {meta['val_loss']:.4f}, "
         f"accuracy {meta['val_acc']:.4f}.",
         *_streaming_lines(meta),
@@ -301,12 +422,29 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         "and held still (seed 002 Fig. 7b). Holding something in front at chest height looks the same.",
         "",
     ]
-    if metrics:
+    if metrics and "macro_f1" not in metrics:
+        lines += ["## Measured by `agribot train gesture --extend` (base vs extended, held-out synthetic people)", "",
+                  "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
+    elif metrics:
         fc = metrics["false_commands_per_10_min"]["all"]  # type: ignore[index]
         target = metrics["false_command_target_per_10_min"]
         people = metrics.get("false_command_people_per_kind", 1)
-        lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95); false commands per 10 simulated minutes "
-                  f"of standing/walking/harvesting ({people} unseen people x "
+        att = metrics.get("attempts_obeyed_3s", {})
+        real = metrics.get("real_people", {})
+        if att:
+            lines += ["- Command attempts (held 2 s, held-out people) obeyed within 3 s: lowest command "
+                      + ", ".join(f"{r['min']} facing {f}°" for f, r in att.items())  # type: ignore[union-attr]
+                      + " (targets 0.95 facing the robot, 0.85 at ±45°)."]  # fmt: skip
+        if real:
+            lines += [f"- Real people (evaluation only: UTD-MHAD s6-s8, UTKinect; 3 m ahead, facing the robot): "
+                      f"commands fired {real['commands_fired']} (target 0.90); false commands per minute of "
+                      f"non-command motion {real['false_per_min']} (target UTD-MHAD <= 0.5; navigate/return "
+                      f"{real['false_per_min_by_command_utd_mhad']}, each <= 0.1)."]  # fmt: skip
+        merged = metrics.get("macro_f1_commands_vs_no_command")
+        lines += [f"- Macro F1 {metrics['macro_f1']} (target 0.95"
+                  + (f"; {merged} with standing, walking and other merged into one no-command class" if merged else "")
+                  + "); false commands per 10 simulated minutes "
+                  f"of standing/walking/harvesting/gesticulating ({people} unseen people x "
                   f"{metrics['false_command_minutes_per_kind'] / people:g} min per kind) {fc} (target <= {target}: "
                   f"{'meets' if fc <= target else 'MISSES'}); commands detected on held-out gesture clips "
                   f"{metrics.get('command_detection', {}).get('all', float('nan'))}.", ""]  # fmt: skip
@@ -329,9 +467,8 @@ def _streaming_lines(meta: dict) -> list[str]:
     return [f"- Streaming (calibrated by `{s['command'].strip()}`, `models/gesture/calibrate.py`, on training "
             f"subjects only: {c['streams_per_kind']} x {c['seconds']:g} s streams per kind and "
             f"{c['clips_per_class']} clips per command): beyond {s['far_m']:g} m a label needs {s['far_agree']} "
-            f"agreeing windows (4 nearer){_very_far_words(s)}, a window votes `standing` unless its top class "
-            f"beats `standing` by "
-            f"{s['margin']:g} in probability; "
+            f"agreeing windows (4 nearer){_very_far_words(s)}, a window votes for the likeliest non-command class "
+            f"(standing, walking, other) unless its top command beats it by {s['margin']:g} in probability; "
             f"calibration false commands {c['plain']['false_per_10_min']:.2f} -> "
             f"{c['chosen']['false_per_10_min']:.2f} per 10 min, detection {c['plain']['detection']:.3f} -> "
             f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g}"

@@ -34,7 +34,7 @@ def write_card(weights: Path, meta: dict, evaluation: dict | None = None) -> Pat
         f"  {spec['duration']:.0f} s at 10 Hz ({meta['train_windows']} windows), half walking along a furrow with",
         "  speed changes (0.3-1.3 m/s) and stops, half zig-zags with 30-180 deg turns, about-turns",
         "  and turns on the spot; simulated workers (`agribot/sim/worker.py`, body/gait of",
-        "  `agribot/sim/body.py`, `locomotion.py`) seen by the simulated RGB-D camera and pose",
+        "  `agribot/core/body.py`, `agribot/sim/locomotion.py`) seen by the simulated RGB-D camera and pose",
         "  estimator (`agribot/sim/camera.py`) from a robot trailing at 1.6-3.0 m (10 % standing",
         "  still), random camera height/pitch; random occlusion bursts hide joints as foliage does.",
         "  Hidden history entries imitate the fuser's feedback: the truth plus a random-walk",

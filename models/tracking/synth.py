@@ -2,7 +2,7 @@
 
 A :class:`Walk` is one recording at 10 Hz: a simulated worker (``agribot/sim/worker.py``
 WorkerActor playing a random script of ``walk_to`` / ``stand`` / ``turn`` steps, body and gait
-of ``agribot/sim/body.py`` / ``locomotion.py``) followed by a virtual robot that trails them at
+of ``agribot/core/body.py`` / ``agribot/sim/locomotion.py``) followed by a virtual robot that trails them at
 a few metres (or stands still), seen through the simulated RGB-D camera and pose estimator
 (``agribot/sim/camera.py`` RGBDCamera). The camera's raw detections are kept, so that
 :func:`perceive` can hide chosen joints afterwards exactly as a leaf in front of them would
