@@ -138,7 +138,8 @@ class MissionRunner:
         # The robot's controllers run at the nominal tick (dt); the odometry integrates over
         # the time that really passed (the last step's jittered length).
         frame = SensorFrame(t=t, detections=tuple(r.detections), odometry=Odometry(r.odometry_v, r.imu_heading,
-                            self._dt_last), gnss=r.gnss, proximity=r.proximity, camera_fresh=r.camera_fresh,
+                            self._dt_last), gnss=r.gnss, proximity=r.proximity, obstacles=r.obstacles,
+                            camera_fresh=r.camera_fresh,
                             operator_reset=reset, dt=self.dt)  # fmt: skip
         out = self.stack.step(frame)
         clock.lap("stack")  # the stack's own stages are in out.times

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, turn_closing_rate
 from agribot.core.vocabulary import Mode
-from agribot.core.world import Box, Occluders
+from agribot.core.world import Box, Occluders, boxes_in_robot_frame
 from agribot.mission import Robot, Safety
 
 SAFETY, ROBOT = Safety(), Robot()
@@ -80,6 +80,24 @@ def test_obstacle_ahead_stops() -> None:
     wall = Box(0.8, 0.0, 0.2, 4.0, 1.0)  # 0.1 m ahead of the front
     out = _gov([wall]).govern(0.5, 0.0, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
     assert out.v == 0.0 and "obstacle ahead" in out.interventions
+
+
+def test_a_sensed_wall_stops_the_robot_whatever_its_localisation_believes() -> None:
+    # The map's wall is 0.1 m ahead of where the robot really is; a standard GNSS fix has put the
+    # estimate 2.9 m to the side, where the map is clear (navigate_return eval seed 100647).
+    wall = Box(10.8, 0.0, 0.2, 4.0, 1.0)
+    true_pose, believed = (10.0, 0.0, 0.0), (10.0, 2.9, 0.0)
+    gov = _gov([wall])
+    blind = gov.govern(0.5, 0.0, pose=believed, people=[], perception_age=0.0, estop=False)
+    assert blind.v == 0.5  # the map at the believed pose says nothing is there
+    sensed = boxes_in_robot_frame([wall], true_pose, reach=6.0)
+    assert len(sensed) == 1 and sensed[0].cx == pytest.approx(0.8) and sensed[0].cy == pytest.approx(0.0)
+    out = gov.govern(0.5, 0.0, pose=believed, people=[], perception_age=0.0, estop=False, obstacles=sensed)
+    assert out.v == 0.0 and "obstacle ahead" in out.interventions
+    far = boxes_in_robot_frame([wall], (0.0, 0.0, 0.0), reach=6.0)
+    assert far == ()  # beyond the sensors' reach
+    turned = boxes_in_robot_frame([wall], (10.8, -2.0, math.pi / 2), reach=6.0)[0]
+    assert (turned.cx, turned.cy) == pytest.approx((2.0, 0.0)) and turned.yaw == pytest.approx(-math.pi / 2)
 
 
 def test_turning_is_refused_with_a_person_by_the_front_corner() -> None:

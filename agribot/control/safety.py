@@ -29,13 +29,14 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from agribot.config.robot import Robot, Safety
 from agribot.core import frames
-from agribot.core.world import Occluders, outline_points
+from agribot.core.world import Box, Occluders, outline_points
 
 LOOKAHEAD = 0.5  # [s] of motion checked against obstacles
 SWEEP_STEPS = 8  # angles checked along a turn's sweep
@@ -124,11 +125,14 @@ class SafetyGovernor:
         o = self._outline
         return np.stack(frames.robot_to_world(o[:, 0], o[:, 1], (x2, y2, h2)), 1)
 
-    def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float) -> float:
-        """Clearance [m] of the outline to solid boxes after half a second of (v, w)."""
-        if not self.solid.boxes:
+    def _clearance_after(self, pose: tuple[float, float, float], v: float, w: float,
+                         solid: Occluders | None = None) -> float:  # fmt: skip
+        """Clearance [m] of the outline to solid boxes (``solid``, default the map) after half a
+        second of (v, w) from ``pose``."""
+        solid = self.solid if solid is None else solid
+        if not solid.boxes:
             return math.inf
-        return self.solid.clearance(self._outline_at(pose, v, w))
+        return solid.clearance(self._outline_at(pose, v, w))
 
     def govern(
         self,
@@ -140,8 +144,15 @@ class SafetyGovernor:
         perception_age: float,
         estop: bool,
         follow_target_lost: bool = False,
+        obstacles: Sequence[Box] | None = None,
     ) -> SafeCommand:
-        """The safe version of command (v [m/s], w [rad/s]) in the current situation."""
+        """The safe version of command (v [m/s], w [rad/s]) in the current situation.
+
+        ``obstacles``: solid boxes sensed in the robot frame (range sensors). Given, the obstacle
+        rules check them from the robot's own origin, and the map at the estimated ``pose`` is
+        not used: a localisation error (a standard GNSS fix metres off while its filter reports
+        decimetres) cannot steer the robot into a box it can sense. None: the map at ``pose``.
+        """
         s, r = self.safety, self.robot
         why: list[str] = []
         refused = self._refuse(v, w, pose, people, perception_age)
@@ -177,14 +188,18 @@ class SafetyGovernor:
                 if abs(v) > v_ok:
                     why.append(f"gap {gap:.2f} m: approach limited to {limit:.2f} m")
                     v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
-        here = self._clearance_after(pose, 0.0, 0.0)
+        if obstacles is not None:
+            solid, check_pose = Occluders(list(obstacles)), (0.0, 0.0, 0.0)
+        else:
+            solid, check_pose = self.solid, pose
+        here = self._clearance_after(check_pose, 0.0, 0.0, solid)
         if here < s.obstacle_margin:
             cap = min(cap, s.near_speed)
         if abs(v) > cap:
             why.append(f"speed capped at {cap:.1f} m/s")
             v = math.copysign(cap, v)
         moving = v != 0.0 or w != 0.0
-        after = self._clearance_after(pose, v, w) if moving else math.inf
+        after = self._clearance_after(check_pose, v, w, solid) if moving else math.inf
         if after < here:  # approaching a solid box: keep the speed from which it can still brake
             a, dt = r.max_accel, self.tick
             v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * max(here - 0.05, 0.0))

@@ -19,6 +19,8 @@ from typing import Protocol
 
 import numpy as np
 
+from agribot.core.world import Box
+
 #: Horizontal field of view assumed for plain video without camera intrinsics [deg]: a
 #: typical webcam or phone main camera (60-70 deg); the intrinsics follow from the width.
 DEFAULT_HFOV_DEG = 65.0
@@ -113,9 +115,12 @@ class SensorFrame:
     by a ``gnss`` fix (local x, y [m]) when one arrived; ``pose`` (x, y [m], yaw [rad], world)
     instead hands in a pose estimated elsewhere (a live robot's own localisation); with
     neither, the pose is held (a static camera). ``proximity``: robot-frame (x, y) [m] of the
-    360-degree safety ring's returns. ``operator_reset``: the deliberate emergency-stop reset
-    was pressed. ``dt`` [s]: the control period the command will act for (None: the time since
-    the previous frame, the nominal tick on the first).
+    360-degree safety ring's returns. ``obstacles``: solid boxes the robot's range sensors see,
+    in the robot frame (:func:`agribot.core.world.boxes_in_robot_frame`); the safety governor
+    checks them instead of the map at the *estimated* pose, so a localisation error cannot
+    drive the robot into a wall (None: no range sensing, the map is used). ``operator_reset``:
+    the deliberate emergency-stop reset was pressed. ``dt`` [s]: the control period the
+    command will act for (None: the time since the previous frame, the nominal tick on the first).
     """
 
     t: float
@@ -125,6 +130,7 @@ class SensorFrame:
     gnss: tuple[float, float] | None = None
     pose: tuple[float, float, float] | None = None
     proximity: tuple[tuple[float, float], ...] = ()
+    obstacles: tuple[Box, ...] | None = None
     camera_fresh: bool = True
     operator_reset: bool = False
     dt: float | None = None

@@ -93,6 +93,24 @@ def boxes_from_world(world: WorldSpec) -> list[Box]:
     return boxes
 
 
+def boxes_in_robot_frame(boxes: Sequence[Box], pose: tuple[float, float, float],
+                         reach: float) -> tuple[Box, ...]:  # fmt: skip
+    """The solid ``boxes`` whose nearest side is within ``reach`` [m] of a robot at ``pose``
+    (world x, y [m], heading [rad]), re-expressed in that robot's frame (x forward, y left): what
+    a range sensor on the robot (lidar, bumper ring, depth camera) reports, whatever the
+    robot's localisation believes."""
+    x, y, h = pose
+    c, s = math.cos(h), math.sin(h)
+    here = np.array([[x, y]])
+    out = []
+    for b in boxes:
+        if not b.solid or float(b.signed_distance(here)[0]) > reach:
+            continue
+        dx, dy = b.cx - x, b.cy - y
+        out.append(Box(c * dx + s * dy, -s * dx + c * dy, b.length, b.width, b.height, b.yaw - h, solid=True))
+    return tuple(out)
+
+
 class Occluders:
     """Ray tests of camera -> joint sight lines against a set of boxes (vectorised)."""
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot.core.geodesy import LocalFrame
-from agribot.core.world import Box, Occluders, boxes_from_world
+from agribot.core.world import Box, Occluders, boxes_from_world, boxes_in_robot_frame
 from agribot.mission import Mission
 from agribot.navigation.gnss import gnss_model
 from agribot.perception.identity import chromaticity
@@ -37,6 +37,7 @@ class Readings:
     gnss: tuple[float, float] | None  # local (x, y) fix [m], None between fixes
     camera_fresh: bool = True  # False while the camera stalls (no new frame this tick)
     proximity: tuple[tuple[float, float], ...] = ()  # robot-frame (x, y) [m] of legs in the safety ring
+    obstacles: tuple[Box, ...] = ()  # solid boxes within OBSTACLE_RANGE, robot frame (range sensing)
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,9 @@ class Truth:
     workers: list[WorkerTruth]
 
 
+#: Range of the robot's obstacle sensing (lidar / depth) [m]: solid boxes within it reach the
+#: governor in the robot frame, measured from where the robot really is.
+OBSTACLE_RANGE = 6.0
 APPEARANCE_SIGMA = 0.012  # per-frame noise of each chromaticity component
 
 
@@ -107,8 +111,9 @@ class Simulator:
         v_meas = s.v * (1.0 + nav.odometry_sigma * float(r.normal()))
         heading = s.heading + IMU_SIGMA * float(r.normal())
         gnss = self.gnss.fix(self.t, s.x, s.y)
+        obstacles = boxes_in_robot_frame(self.solid.boxes, (s.x, s.y, s.heading), OBSTACLE_RANGE)
         return Readings(self.t, detections, v_meas, math.atan2(math.sin(heading), math.cos(heading)), gnss,
-                           fresh, self._proximity(s, self.rng_ring))  # fmt: skip
+                        fresh, self._proximity(s, self.rng_ring), obstacles)  # fmt: skip
 
     def _appearance(self, d: Detection) -> np.ndarray:
         """The clothing descriptor (6,) a detection's image would give: chromaticity of the worker's

@@ -413,7 +413,8 @@ class RobotStack:
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
-                                    estop=mode is Mode.ESTOP, follow_target_lost=lost)  # fmt: skip
+                                    estop=mode is Mode.ESTOP, follow_target_lost=lost,
+                                    obstacles=frame.obstacles)  # fmt: skip
         self.smoother.sent(safe.v, safe.w)
         clock.lap("control")
         self.events.tick(t, mode, goal, decisions, locked, safe.interventions)
