@@ -65,7 +65,7 @@ IDLE_FRACTION = 0.2  # at most this many and the window is the idle class
 RELEASED_SAMPLES = 3  # a window whose last samples are all out of the movement is idle
 NEAR_FRACTION = 0.5  # clips placed near the robot (1.2-4.5 m)
 WIDE_LENS_FRACTION = 0.33  # clips seen through a wide-angle lens
-IDLE_BALANCE = {"standing": 6, "walking": 2, "other": 3}  # idle windows kept per window of a command class
+IDLE_BALANCE = {"standing": 6, "walking": 2, "other": 2}  # idle windows kept per window of a command class
 HFOV_MARGIN = 0.8  # keep people inside this fraction of the horizontal half field of view
 
 
