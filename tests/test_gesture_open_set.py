@@ -79,9 +79,8 @@ def test_margin_votes_for_the_likeliest_non_command_class() -> None:
 
 def test_estimates_expose_the_windows_class_probabilities() -> None:
     rec = NeuralGestureRecogniser()
-    rng = np.random.default_rng(0)
-    clip = make_clip("both_hands_wave", rng, sample_subject(np.random.default_rng(2)))
-    ests = [rec.update(1, float(t), f) for t, f in zip(clip.times, clip.frames, strict=True)]
+    _, frames, _ = idle_stream("gesticulate", 20.0, np.random.default_rng(4), sample_subject(np.random.default_rng(2)))
+    ests = [rec.update(1, 0.1 * k, f) for k, f in enumerate(frames)]
     got = [e for e in ests if e is not None]
     assert got
     for e in got:

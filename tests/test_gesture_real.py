@@ -11,8 +11,8 @@ import torch
 
 from agribot.recognisers.gesture import NeuralGestureRecogniser
 from agribot.skeleton import Joint
-from models.gesture.real import available, stream, utkinect_spans
-from models.realdata import data_root, load_utd_mhad, load_utkinect_labels, utd_mhad_files, utkinect_recordings
+from models.gesture.real import available, utkinect_spans
+from models.realdata import data_root, load_utd_mhad, load_utkinect_labels, utd_mhad_files
 
 pytestmark = pytest.mark.skipif(not available(), reason=f"real data folder {data_root()} not found")
 
@@ -41,17 +41,16 @@ def test_utkinect_spans_cover_waves_walks_and_in_between_standing() -> None:
     assert all(s.end > s.start for s in spans)
 
 
-def test_real_both_hands_waves_are_mostly_recognised() -> None:
+def test_real_both_hands_waves_fire_the_emergency_stop() -> None:
+    # Window by window the raising and lowering around a UTKinect waveHands segment is "other";
+    # what matters is that the wave's command fires.
+    from models.gesture.real import command_figures, utkinect_clips
+
     torch.set_num_threads(1)
-    rec = NeuralGestureRecogniser()
-    labels = load_utkinect_labels(data_root() / "utkinect" / "joints" / "actionLabel_modified.txt")
-    pairs = []
-    for r in utkinect_recordings()[:6]:
-        spans = [s for s in utkinect_spans(labels[r.name], float(r.times[-1])) if s.label == "both_hands_wave"]
-        pairs += list(stream(rec, r, spans))
-    assert len(pairs) > 50
-    preds = [p for _, p in pairs]
-    assert max(set(preds), key=preds.count) == "both_hands_wave"
+    clips = [c for c in utkinect_clips() if c.label == "both_hands_wave"][:6]
+    assert len(clips) == 6
+    fig = command_figures(NeuralGestureRecogniser(), clips)
+    assert fig["commands"]["both_hands_wave"]["fired"] >= 0.8
 
 
 def test_place_puts_the_pelvis_ahead_and_turns_the_body_about_it() -> None:

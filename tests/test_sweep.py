@@ -12,11 +12,25 @@ from agribot.sweep import aggregate, sweep
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "emergency_stop.yaml"
 
 
+def _oracle_copy(tmp_path: Path) -> Path:
+    """The e-stop mission with oracle recognisers: these tests are about the sweep's bookkeeping;
+    how the networks fare across seeds is the behaviour benchmark's job (agribot eval behaviour)."""
+    text = MISSION.read_text().replace("recognisers: {gesture: neural, activity: neural}",
+                                       "recognisers: {gesture: oracle, activity: oracle}")  # fmt: skip
+    assert "gesture: oracle" in text
+    path = tmp_path / "missions" / MISSION.name
+    path.parent.mkdir()
+    path.write_text(text)
+    return path
+
+
 def test_sweep_runs_and_resumes_without_redoing_trials(tmp_path: Path) -> None:
-    trials = sweep([MISSION], seeds=2, noise=[1.0], occlusion=[0.0], out=tmp_path, jobs=1, progress=False)
+    mission = _oracle_copy(tmp_path)
+    tmp_path = tmp_path / "out"
+    trials = sweep([mission], seeds=2, noise=[1.0], occlusion=[0.0], out=tmp_path, jobs=1, progress=False)
     assert len(trials) == 2 and all(t["expectations_passed"] for t in trials)
     lines = (tmp_path / "trials.jsonl").read_text().splitlines()
-    again = sweep([MISSION], seeds=3, noise=[1.0], occlusion=[0.0], out=tmp_path, jobs=1, progress=False)
+    again = sweep([mission], seeds=3, noise=[1.0], occlusion=[0.0], out=tmp_path, jobs=1, progress=False)
     assert len(again) == 3
     assert (tmp_path / "trials.jsonl").read_text().splitlines()[:2] == lines  # first two kept, not re-run
     assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 3
