@@ -27,7 +27,7 @@ from models.gesture.synth import Clip, make_clip, sample_subject
 
 TARGET_UPDATE_MS = 1.0
 BATCH_PEOPLE = 4
-WARM = 20  # frames before timing: a full window plus the recogniser's agreement windows
+WARM = 60  # frames before timing: a full window plus the recogniser's first agreement, at most
 
 
 def _timings(fn: Callable[[int], object], n: int) -> tuple[float, float]:
@@ -76,10 +76,11 @@ def measure(n: int = 600) -> list[dict]:
     ]
     for backend in _backends():
         rec = NeuralGestureRecogniser(backend=backend)
-        for i in range(WARM - 1):  # warm up: fill the ring buffer, reach the first agreement
-            rec.update(0, float(times[i]), frames[i])
-        if rec.update(0, float(times[WARM - 1]), frames[WARM - 1]) is None:
-            raise RuntimeError("bench clip must be readable")
+        # warm up: fill the ring buffer and reach the first agreement (windows are readable by
+        # construction; with the open-set class the first agreement may take a few more windows)
+        got = [rec.update(0, float(times[i]), frames[i]) for i in range(WARM)]
+        if got[-1] is None:
+            raise RuntimeError(f"bench clip gave no estimate in its first {WARM / 10:g} s")
         classify = rec.model.streaming(backend)
 
         def update(i: int, r: NeuralGestureRecogniser = rec) -> object:
