@@ -13,9 +13,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from agribot.livebench import depth_image as live_depth_image
+from agribot.livebench import simulate
 from agribot.mission import Mission
 from agribot.pose.base import PoseDetection, backend_names, register_backend
-from agribot.sim.simulator import Simulator
 
 BITS = 10
 BLOCK = 16
@@ -37,27 +38,13 @@ def wave_mission(distance: float = 3.5, height: float = 1.7, duration: float = 8
 
 def simulated_people(mission: Mission) -> tuple[list[list[np.ndarray]], list[list[np.ndarray]]]:
     """Per 0.1 s frame, each detected person's (17, 3) keypoints and (17,) camera depth [m]
-    (robot kept still)."""
-    sim = Simulator(mission)
-    keypoints, depths = [], []
-    while sim.t < mission.duration - 1e-9:
-        dets = sim.sense().detections
-        keypoints.append([d.keypoints.copy() for d in dets])
-        depths.append([d.depth.copy() for d in dets])
-        sim.step(0.0, 0.0, mission.tick)
-    return keypoints, depths
+    (robot kept still): :func:`agribot.livebench.simulate`."""
+    return simulate(mission)
 
 
 def depth_image(keypoints: list[np.ndarray], depths: list[np.ndarray], background: float = 8.0) -> np.ndarray:
-    """A (H, W) float32 depth image [m]: the background, with a 7x7 patch at each joint, nearest on top."""
-    img = np.full((H, W), background, np.float32)
-    for kp, d in zip(keypoints, depths, strict=True):
-        for j in np.argsort(-np.nan_to_num(d, nan=-1.0)):
-            u, v = kp[j, :2]
-            if np.isfinite(u) and np.isfinite(v) and np.isfinite(d[j]):
-                ui, vi = round(float(u)), round(float(v))
-                img[max(vi - 3, 0): vi + 4, max(ui - 3, 0): ui + 4] = d[j]
-    return img
+    """A (H, W) float32 depth image [m]: :func:`agribot.livebench.depth_image` on an 8 m background."""
+    return live_depth_image(keypoints, depths, background)
 
 
 def encode_index(image: np.ndarray, index: int) -> None:
