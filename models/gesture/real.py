@@ -37,6 +37,7 @@ from agribot.gestures import default_command_map
 from agribot.mission import CommandGate
 from agribot.recognisers.gesture import NeuralGestureRecogniser
 from models.gesture.features import RATE_HZ, WINDOW_S
+from models.gesture.synth import LEAD_IN_S  # the synthetic clips' lead-in: real clips get the same
 from models.realdata import (
     UTKINECT_FPS,
     Recording,
@@ -121,7 +122,6 @@ def available(root: str | os.PathLike[str] | None = None) -> bool:
 TRAIN_SUBJECTS = (1, 2, 3, 4, 5)  # UTD-MHAD subjects that may be trained and calibrated on
 EVAL_SUBJECTS = (6, 7, 8)  # UTD-MHAD subjects for evaluation only (never a choice)
 PLACE_M = 3.0  # [m] the person's pelvis is placed this far in front of the robot
-LEAD_IN_S = 1.0  # [s] the clip's first frame held before it (a full window at the onset)
 TAIL_S = 1.0  # [s] the clip's last frame held after it (a command may fire just after)
 #: UTD-MHAD actions (shared/data/README.md).
 UTD_ACTIONS: dict[int, str] = {
