@@ -131,8 +131,9 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     she is more than ``following.near_hold_radius`` beyond the near stand-off or walks away faster
     than ``WALKING_AWAY``;
     "standing" or no label keeps it. A transition or loading label counts only within
-    ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE`` (seed
-    000's cycle is harvest -> transition -> load: a worker who walks up or stands is not loading). RUNNING while
+    ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE``, with
+    no walking label held as long since (seed 000's cycle is harvest -> transition -> load: a
+    worker who walks up, or walks on and stands, is not loading). RUNNING while
     following; FAILURE when the target is lost (no fresh following point), so a sibling can halt.
     """
 
@@ -144,12 +145,14 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         self._release_since: float | None = None
         self._last_harvest = -math.inf  # [s] the last tick of a harvest label held HARVEST_EVIDENCE
         self._harvest_since: float | None = None
+        self._walking_since: float | None = None
 
     def terminate(self, new_status: Status) -> None:
         """Leaving follow mode (INVALID: the mode guard pre-empted it) forgets the hold and the
         harvest evidence; a momentary FAILURE (target lost for a tick) keeps them."""
         if new_status is Status.INVALID:
             self.near_held, self._release_since, self._last_harvest, self._harvest_since = False, None, -math.inf, None
+            self._walking_since = None
 
     def _evidence(self, snap: Snapshot) -> None:
         """Track the recognised labels every tick, target seen or not: when a run of harvest or
@@ -166,6 +169,12 @@ class FollowTarget(py_trees.behaviour.Behaviour):
                 self._last_harvest = snap.t
         else:
             self._harvest_since = None
+        if act == "walking":
+            self._walking_since = snap.t if self._walking_since is None else self._walking_since
+            if snap.t - self._walking_since >= HARVEST_EVIDENCE - 1e-9:
+                self._last_harvest = -math.inf  # she walked on since she picked: a new spot, not a load
+        else:
+            self._walking_since = None
 
     def _hold_near(self, snap: Snapshot, distance: float, radial_speed: float) -> bool:
         """Whether the near goal stays (see the class docstring); updates the hold's state."""
@@ -195,7 +204,8 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         # Backing off to the far goal only once she is surely picking again (the release held).
         sure = self._release_since is not None and snap.t - self._release_since >= cfg.following.near_release_after
         self.bb.goal = Goal("follow", why, target=(person.x, person.y), d_goal=d_goal,
-                            radial_speed=person.radial_speed, may_reverse=sure and not held)  # fmt: skip
+                            radial_speed=person.radial_speed,
+                            may_reverse=sure and not held and cfg.following.back_off_after_loading)  # fmt: skip
         return Status.RUNNING  # RUNNING keeps the hold's state from tick to tick (no initialise)
 
 

@@ -101,6 +101,67 @@ def test_near_goal_is_held_at_the_stand_off_until_she_turns_back_or_walks_away()
     assert f.tick(1.2, "standing", radial=0.5) == pytest.approx(2.0)  # she walks away
 
 
+def test_walking_on_after_picking_cancels_the_harvest_evidence() -> None:
+    """A worker who picked, then walked on to a new spot and stands: a transition/loading label
+    there is not seed 000's harvest -> transition -> load (issue 14's standing worker read as
+    loading); a short walking flicker while she picks does not cancel it."""
+    f = _Follow()
+    for _ in range(11):
+        f.tick(2.0, "harvest_crouch")
+    for _ in range(5):  # half a second of "walking": a flicker
+        f.tick(2.0, "walking")
+    assert f.tick(2.0, "transition") == pytest.approx(1.0)
+    f = _Follow()
+    for _ in range(11):
+        f.tick(2.0, "harvest_crouch")
+    for _ in range(11):  # she walked on for a second
+        f.tick(2.0, "walking")
+    assert f.tick(2.0, "standing") == pytest.approx(2.0)
+    assert f.tick(2.0, "transition") == pytest.approx(2.0)
+    assert f.tick(2.0, "loading") == pytest.approx(2.0)
+    for _ in range(11):  # picking again at the new spot: the cycle starts over
+        f.tick(2.0, "harvest_standing")
+    assert f.tick(2.0, "transition") == pytest.approx(1.0)
+
+
+def _reversals(vs: list[float], dt: float = 0.1) -> int:
+    acc = [(b - a) / dt for a, b in itertools.pairwise(vs)]
+    signs = [math.copysign(1.0, a) for a in acc if abs(a) > 0.05]
+    return sum(1 for a, b in itertools.pairwise(signs) if a != b)
+
+
+def test_smoother_holds_a_steady_speed_through_noise_in_the_wanted_one() -> None:
+    """Following a walking worker: Eq 16's output is her speed plus a few cm/s of noise every tick.
+    The smoothed command does not surge and ease with it (issue 14: <= 0.5 reversals per second),
+    and a real change (a stop, a large speed-up) still passes at once."""
+    rng = np.random.default_rng(3)
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    vs = []
+    for k in range(300):  # 30 s
+        wanted = min(0.08 * k, 0.7) + rng.normal(0.0, 0.03)
+        v, _ = sm.smooth(wanted, 0.0, 0.1)
+        sm.sent(v, 0.0)
+        vs.append(v)
+    assert abs(vs[-1] - 0.7) < 0.06
+    assert _reversals(vs) / 30.0 <= 0.5
+    raw = [min(0.08 * k, 0.7) + rng.normal(0.0, 0.03) for k in range(300)]
+    assert _reversals(raw) / 30.0 > 3.0  # the noise itself would reverse every other tick
+    for _ in range(3):
+        v, _ = sm.smooth(0.0, 0.0, 0.1)  # a stop: decelerates from the first tick
+        sm.sent(v, 0.0)
+    assert v == pytest.approx(0.7 - 3 * ROBOT.max_accel * 0.1, abs=0.1) and v < 0.7 - 0.1
+
+
+def test_smoother_ceiling_cuts_the_wanted_speed_before_smoothing() -> None:
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    for _ in range(40):
+        v, _ = sm.smooth(1.0, 0.0, 0.1, ceiling=0.5)
+        sm.sent(v, 0.0)
+    assert v == pytest.approx(0.5)
+    v, _ = sm.smooth(-1.0, 0.0, 0.1, ceiling=0.2)  # the ceiling bounds |v| in either direction
+    assert -0.2 - 1e-9 <= v <= 0.5
+
+
 def test_intent_figures_by_hand() -> None:
     from agribot.mission import parse_mission
     from agribot.report.intent import goal_figures, ride_figures

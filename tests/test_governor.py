@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agribot.control.monitor import InvariantMonitor
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, turn_closing_rate
+from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, near_cap, near_speed_for, turn_closing_rate
 from agribot.core.vocabulary import Mode
 from agribot.core.world import Box, Occluders, boxes_in_robot_frame
 from agribot.mission import Robot, Safety
@@ -29,7 +29,8 @@ def _govern(v: float, w: float, people: list[PersonGap], **kw: object) -> SafeCo
 
 
 people_st = st.lists(st.builds(PersonGap, x=st.floats(-3.0, 3.0), y=st.floats(-2.5, 2.5),
-                               loading_approach=st.booleans(), followed=st.booleans()), max_size=4)  # fmt: skip
+                               loading_approach=st.booleans(), followed=st.booleans(),
+                               receding=ANY_FLOAT), max_size=4)  # fmt: skip
 
 
 @settings(max_examples=400, deadline=None, derandomize=True)
@@ -142,3 +143,33 @@ def test_a_command_from_her_re_identified_track_is_authorised() -> None:
     stranger = Decision(0.0, 12, "follow", "left_hand_come", True, "", Mode.LOCKED, Mode.FOLLOW)
     assert "unauthorised_mode_change" in InvariantMonitor(SAFETY, ROBOT).check(
         0.0, Mode.FOLLOW, [stranger], SafeCommand(0.0, 0.0, ()), [], 5, False)
+
+
+def test_the_near_people_cap_is_a_braking_profile_outside_the_radius() -> None:
+    """Inside ``near_radius`` the cap is the near speed; outside it rises as sqrt(cap² + 2 a (gap - r)),
+    continuous at the radius (no one-tick cut from full speed to the near speed)."""
+    r, cap, a = SAFETY.near_radius, SAFETY.follow_near_speed, ROBOT.max_accel
+    assert near_cap(r - 0.2, r, cap, a) == cap
+    assert near_cap(r, r, cap, a) == pytest.approx(cap)
+    assert near_cap(r + 0.3, r, cap, a) == pytest.approx(math.sqrt(0.25 + 2 * 0.8 * 0.3))  # 0.84 m/s
+    # her own speed away from the robot adds to the followed worker's cap; bystanders get none
+    def for_(receding: float, followed: bool = True) -> float:
+        return near_speed_for(PersonGap(2.0, 0.0, followed=followed, receding=receding), SAFETY, ROBOT.max_speed)
+
+    assert for_(0.3) == pytest.approx(0.8)
+    assert for_(-0.4) == cap and for_(math.nan) == cap and for_(math.inf) == cap and for_(5.0) == ROBOT.max_speed
+    assert for_(0.5, followed=False) == SAFETY.near_speed
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(v=st.floats(-1.0, 1.0), people=people_st)
+def test_a_command_within_the_speed_limit_passes_the_people_rules_uncut(v: float, people: list[PersonGap]) -> None:
+    """``speed_limit`` is the governor's own people rules: the smoother's command cut to it is not
+    cut again (so the governor's noisy cut seldom reaches the ride), and it never exceeds it."""
+    gov = _gov()
+    limit = gov.speed_limit(v, people)
+    assert 0.0 <= limit <= max(ROBOT.max_speed, ROBOT.max_reverse)
+    cut = math.copysign(min(abs(v), limit), v)
+    out = gov.govern(cut, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
+    if all(math.isfinite(p.x) and math.isfinite(p.y) for p in people):
+        assert abs(out.v) == pytest.approx(abs(cut), abs=1e-9) or (limit <= 1e-3 and out.v == 0.0)

@@ -269,6 +269,8 @@ class Following(Strict):
     #   holds this long (she turned back) or she walks away
     near_after_harvest: Annotated[Finite, Field(ge=0.0, le=600.0)] = 15.0  # [s] a transition/loading label brings
     #   the robot near only within this of a harvest label (seed 000: harvest -> transition -> load); 0: always
+    back_off_after_loading: Bool = True  # once she is surely picking again beside it, back off slowly to Eq 15's
+    #   far goal; off: the robot waits where it is and the far distance opens only as she works on along the row
 
 
 class Smoothing(Strict):
@@ -282,6 +284,10 @@ class Smoothing(Strict):
     max_yaw_jerk: Annotated[Finite, Field(gt=0.0, le=200.0)] = 20.0  # [rad/s³]
     deadband: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.04  # [m/s] smaller speed commands are zero
     hold_band: Annotated[Finite, Field(ge=0.0, le=0.2)] = 0.03  # [m/s] a steady speed is kept within this
+    input_tau: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.3  # [s] low-pass of small changes in the wanted speed
+    jump_band: Annotated[Finite, Field(gt=0.0, le=2.0)] = 0.15  # [m/s] a change this large passes unfiltered
+    reverse_dwell: Annotated[Finite, Field(ge=0.0, le=5.0)] = 1.0  # [s] after easing off, a small speed-up waits
+    #   this long (and after speeding up, a small easing): no surge-and-ease round a noisy wanted speed
 
 
 class Navigation(Strict):

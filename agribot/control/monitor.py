@@ -42,6 +42,7 @@ from agribot.control.safety import (
     PersonGap,
     SafeCommand,
     moving_away,
+    near_speed_for,
     outline_distance,
     turn_closing_rate,
 )
@@ -113,7 +114,7 @@ class InvariantMonitor:
         near = [p for p in people if outline_distance(p.x, p.y, r.length, r.width) < s.near_radius
                 and not moving_away(v, p.x, r.length)]
         if near:
-            cap = min(s.follow_near_speed if p.followed else s.near_speed for p in near)
+            cap = min(near_speed_for(p, s, r.max_speed) for p in near)
             if abs(v) > cap + EPS:
                 out.append("speed_near_people")
         if w != 0.0 and self._turns_into_someone(w, people):

@@ -3,9 +3,11 @@
 The envelope (``mission.Safety``, README "Safety envelope"):
 - overall speed and turn-rate caps (the robot's limits) and ``near_speed`` (seed 002:
   0.2 m/s) whenever a person is within ``near_radius`` of the robot's outline (unless the robot
-  is driving away from them) or a solid
+  is driving away from them; outside the radius the cap rises as the braking profile
+  :func:`near_cap`, so the robot reaches the radius at that speed) or a solid
   obstacle within ``obstacle_margin``; for the locked worker the robot is following the cap
-  is ``follow_near_speed`` (0.5 m/s, seed 000 Fig. 8's approach before loading);
+  is ``follow_near_speed`` (0.5 m/s, seed 000 Fig. 8's approach before loading) plus her own
+  speed away from the robot (:func:`near_speed_for`);
 - gaps, measured from the robot's outline to a person's following point: nothing may close
   a gap below ``min_gap`` (seed 002: 0.5 m) -- except the locked worker while near-following
   for loading, who may be approached to ``loading_gap`` (seed 000: 0.4 m, Eq 15's stand-off
@@ -51,6 +53,7 @@ class PersonGap:
     y: float
     loading_approach: bool = False
     followed: bool = False  # the locked worker the robot is following
+    receding: float = 0.0  # [m/s] the followed worker's own speed away from the robot (Kalman track)
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,30 @@ def moving_away(v: float, x: float, length: float) -> bool:
     [m]: the person is clearly ahead or behind (not beside) and on the other side of the
     motion. The near-people speed cap does not hold the robot back from leaving someone."""
     return abs(x) > length / 2.0 and v * x < 0.0
+
+
+def near_speed_for(p: PersonGap, s: Safety, max_speed: float) -> float:
+    """The near-people speed cap [m/s] for ``p``: ``near_speed``, or for the followed worker
+    ``follow_near_speed`` plus her own speed away from the robot (``p.receding``, at least 0, at
+    most ``max_speed``): a robot following a worker who walks on is not held behind her by a cap
+    meant for approaching her; the braking envelope still holds in case she stops dead. A
+    non-finite ``receding`` gives no allowance."""
+    if not p.followed:
+        return s.near_speed
+    away = p.receding if math.isfinite(p.receding) else 0.0
+    return min(s.follow_near_speed + min(max(away, 0.0), max_speed), max_speed)
+
+
+def near_cap(gap: float, radius: float, cap: float, decel: float) -> float:
+    """The speed cap [m/s] for a person at outline ``gap`` [m]: ``cap`` inside ``radius`` [m], and
+    outside it the speed from which braking at ``decel`` [m/s²] comes down to ``cap`` by the
+    radius, sqrt(cap² + 2 decel (gap - radius)). A continuous cap: the robot arrives at the near
+    radius already at the near-people speed instead of being cut from full speed to it in one
+    tick (a step the robot cannot drive, and a surge-and-cut cycle while following someone who
+    walks just beyond the radius)."""
+    if gap < radius:
+        return cap
+    return math.sqrt(cap * cap + 2.0 * decel * (gap - radius))
 
 
 def turn_closing_rate(x: float, y: float, w: float, length: float, width: float) -> float:
@@ -175,16 +202,12 @@ class SafetyGovernor:
             limit = s.loading_gap if p.loading_approach else s.min_gap
             closing = v * p.x > 0.0  # moving towards the side the person is on
             near = gap < s.near_radius
-            if near and not moving_away(v, p.x, self.robot.length):
-                cap = min(cap, s.follow_near_speed if p.followed else s.near_speed)
+            if not moving_away(v, p.x, self.robot.length):
+                cap = min(cap, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), r.max_accel))
             if near and w != 0.0:
                 w = self._turn_limited(w, p, gap, limit, why)
             if closing:
-                # Braking envelope: the speed from which the robot still stops (at
-                # max_accel, one tick of latency) before the gap shrinks below the limit.
-                a, dt = r.max_accel, self.tick
-                room = max(gap - limit - (0.0 if p.loading_approach else s.perception_margin), 0.0)
-                v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * room)
+                v_ok = self._braking_speed(p, gap, limit)
                 if abs(v) > v_ok:
                     why.append(f"gap {gap:.2f} m: approach limited to {limit:.2f} m")
                     v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
@@ -210,6 +233,31 @@ class SafetyGovernor:
                 why.append("obstacle ahead")
                 v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))
+
+    def _braking_speed(self, p: PersonGap, gap: float, limit: float) -> float:
+        """Braking envelope [m/s]: the speed from which the robot still stops (at max_accel, one
+        tick of latency) before the outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]."""
+        a, dt = self.robot.max_accel, self.tick
+        room = max(gap - limit - (0.0 if p.loading_approach else self.safety.perception_margin), 0.0)
+        return -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * room)
+
+    def speed_limit(self, v: float, people: list[PersonGap]) -> float:
+        """The fastest |v| [m/s] the people rules of :meth:`govern` let through for a command in
+        ``v``'s direction: the near-people cap (:func:`near_cap`) and the braking envelope. The
+        stack hands it to the velocity smoother as a ceiling, so the smoothed command already
+        respects the envelope and the governor's cut (noisy with the perceived gaps) seldom acts.
+        Advisory only: :meth:`govern` still applies every rule itself."""
+        s, r = self.safety, self.robot
+        out = r.max_reverse if v < 0.0 else r.max_speed
+        if not (math.isfinite(v) and all(finite(p.x, p.y) for p in people)):
+            return 0.0
+        for p in people:
+            gap = outline_distance(p.x, p.y, r.length, r.width)
+            if not moving_away(v, p.x, r.length):
+                out = min(out, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), r.max_accel))
+            if v * p.x > 0.0:
+                out = min(out, self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap))
+        return max(out, 0.0)
 
     def _refuse(self, v: float, w: float, pose: tuple[float, float, float], people: list[PersonGap],
                 perception_age: float) -> str | None:  # fmt: skip

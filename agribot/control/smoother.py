@@ -1,12 +1,26 @@
 """Velocity smoother between the controllers and the safety governor (style.md: Nav2's
 ``velocity_smoother``): the commanded speed and turn rate change no faster than the robot's
 acceleration limits, the acceleration no faster than the jerk limit, and tiny commands are
-zero (deadband); a steady speed is kept while the wanted one stays within ``hold_band`` of it
-(noise in the target's speed does not make the robot surge and ease every tick). Open-loop
-like Nav2's default: the state is the last command *sent*, which the runtime reports back with
-:meth:`VelocitySmoother.sent` after the governor -- so a stop the governor imposes is where the
-smoother continues from. Stopping stays immediate where the governor demands it: the smoother
-runs before it, never after.
+zero (deadband).
+
+A follow controller's wanted speed is noisy: a centimetre of distance noise is a few cm/s of
+Eq 16 output every tick, and a robot that follows that noise surges and eases several times a
+second (issue 14: 4.9 acceleration reversals per second). So the forward speed passes three
+stages before the jerk-limited ramp:
+
+1. small changes of the wanted speed (within ``jump_band`` of the filtered one) are low-passed
+   with time constant ``input_tau``; a large change (a new goal, a stop) passes at once;
+2. the speed the robot ramps to (the *target*) is held while the filtered wanted speed stays
+   within ``hold_band`` of it;
+3. a target change against the direction of the last one (easing after speeding up, or the
+   reverse) waits ``reverse_dwell`` seconds after that last change, unless it is larger than
+   ``jump_band`` or a stop: a slowly drifting worker gives a staircase of same-signed steps,
+   not an oscillation.
+
+Open-loop like Nav2's default: the state is the last command *sent*, which the runtime reports
+back with :meth:`VelocitySmoother.sent` after the governor -- so a stop the governor imposes is
+where the smoother continues from. Stopping stays immediate where the governor demands it: the
+smoother runs before it, never after.
 """
 
 from __future__ import annotations
@@ -49,19 +63,48 @@ class VelocitySmoother:
     w: float = 0.0
     a: float = 0.0  # [m/s²] current acceleration of the command
     alpha: float = 0.0  # [rad/s²]
+    wanted: float = 0.0  # [m/s] the low-passed wanted speed (stage 1)
+    target: float = 0.0  # [m/s] the speed the ramp goes to (stages 2-3)
+    _turn: float = 0.0  # sign of the last target change: +1 speeding up, -1 easing, 0 none yet
+    _since_turn: float = math.inf  # [s] since the last target change
     _proposed: tuple[float, float] = (0.0, 0.0)  # the last smoothed command handed on
 
-    def smooth(self, v: float, w: float, dt: float) -> tuple[float, float]:
-        """The command to hand the governor for a desired (v, w) after ``dt`` [s]."""
+    def _target(self, v: float, dt: float) -> float:
+        """Stages 1-3: the speed [m/s] to ramp to for wanted speed ``v`` [m/s]."""
+        c = self.cfg
+        self._since_turn += dt
+        if v == 0.0 or abs(v - self.wanted) > c.jump_band or v * self.wanted < 0.0:
+            self.wanted = v  # a stop or a real change: no lag
+        else:
+            self.wanted += (v - self.wanted) * (dt / (c.input_tau + dt) if c.input_tau > 0.0 else 1.0)
+        change = self.wanted - self.target
+        if self.wanted != 0.0 and abs(change) <= c.hold_band and self.wanted * self.target > 0.0:
+            return self.target  # within the band of the held speed: keep the ride steady
+        big = abs(change) > c.jump_band or self.wanted == 0.0 or self.wanted * self.target < 0.0
+        turn = 1.0 if change > 0.0 else -1.0
+        if not big and turn == -self._turn and self._since_turn < c.reverse_dwell:
+            return self.target  # a small change against the last one, too soon: wait
+        if turn != self._turn:
+            self._turn, self._since_turn = turn, 0.0
+        self.target = self.wanted
+        return self.target
+
+    def smooth(self, v: float, w: float, dt: float, ceiling: float = math.inf) -> tuple[float, float]:
+        """The command to hand the governor for a desired (v, w) after ``dt`` [s].
+
+        ``ceiling`` [m/s]: the most |v| the governor will let through now
+        (:meth:`agribot.control.safety.SafetyGovernor.speed_limit`); the wanted speed is cut to it
+        *before* smoothing, so a cap that moves with noisy perceived gaps is smoothed too."""
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
         r, c = self.robot, self.cfg
+        if math.isfinite(ceiling) and abs(v) > ceiling:
+            v = math.copysign(max(ceiling, 0.0), v)
         if abs(v) < c.deadband:
             v = 0.0
-        elif abs(v - self.v) < c.hold_band and self.a == 0.0 and v * self.v > 0.0:
-            v = self.v  # a change this small is noise in the target's speed: keep the ride steady
+        target = self._target(v, dt)
         decel = c.max_decel if c.max_decel is not None else r.max_accel
-        sv, self.a = _step(v, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
+        sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         sw, self.alpha = _step(w, self.w, self.alpha, r.max_yaw_accel, r.max_yaw_accel, c.max_yaw_jerk, dt)
         self._proposed = (sv, sw)
         return sv, sw
@@ -69,11 +112,14 @@ class VelocitySmoother:
     def sent(self, v: float, w: float) -> None:
         """The governed command (v, w) that went to the actuator: the smoother continues from
         it. Where the governor changed the smoothed command (a stop, a cap), the command's
-        rate of change starts again from zero there: no memory of a slope nobody drove."""
+        rate of change starts again from zero there: no memory of a slope nobody drove; a
+        stop also resets the held target, so the robot starts again from what it wants now."""
         if not (math.isfinite(v) and math.isfinite(w)):
             v, w = 0.0, 0.0  # the governor stopped the robot
         if v != self._proposed[0]:
             self.a = 0.0
+            if v == 0.0:
+                self.target = self.wanted = 0.0
         if w != self._proposed[1]:
             self.alpha = 0.0
         self.v, self.w = v, w

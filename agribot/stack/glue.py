@@ -93,7 +93,9 @@ def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: M
     following = mode is Mode.FOLLOW
     near = following and activity in NEAR_ACTIVITIES
     gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                      followed=following and p.track_id == locked) for p in people]  # fmt: skip
+                      followed=following and p.track_id == locked,
+                      receding=p.radial_speed if following and p.track_id == locked else 0.0)
+            for p in people]  # fmt: skip
     gaps += [PersonGap(x, y) for x, y in nearby]
     return gaps
 

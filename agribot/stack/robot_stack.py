@@ -407,10 +407,10 @@ class RobotStack:
         clock.lap("tree")
 
         v, w = drive(goal, self.follow, self.path, pose, dt, [(p.x, p.y) for p in people])
-        v, w = self.smoother.smooth(v, w, dt)
         locked = reader.locked_id
-        follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
+        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(v, gaps))
+        follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
                                     estop=mode is Mode.ESTOP, follow_target_lost=lost,
