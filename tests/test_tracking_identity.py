@@ -106,3 +106,69 @@ def test_a_long_unseen_locked_track_does_not_take_a_noisy_detection_of_someone_j
         tracker.update(0.1 * k, [_obs((15.0 + 0.006 * (k - 5), 4.5 + 0.032 * (k - 5)), 1)], in_view)
     tracker.update(30.0, [_obs((14.7, 14.9), 1)], in_view)  # a 2.2 m jump of his anchor
     assert tracker.tracks[ana].person_votes == {0: 5}  # ana's track never saw ben
+
+
+RED = np.array([0.6, 0.2, 0.2, 0.2, 0.2, 0.6])  # red top, blue trousers (chromaticity)
+GREEN = np.array([0.2, 0.6, 0.2, 0.3, 0.3, 0.4])
+UNSEEN = np.full(6, np.nan)  # too far for the crop to show her clothes
+
+
+def _looking(xy: tuple[float, float], person: int, look: np.ndarray) -> Observation:
+    ob = _obs(xy, person)
+    return Observation(ob.skeleton, ob.point, ob.world, person, look)
+
+
+def test_the_locked_worker_comes_back_on_her_own_track_after_a_long_absence() -> None:
+    """Issue 14: she walked 15 m while the robot looked away (navigation); the robot comes back to
+    her old spot, she is not there, then appears further on -- her first detections too far for
+    a descriptor. Kept (locked), her track outlives the in-view lifetime and her new detections
+    rejoin it: no split. Unkept, the same story ends her track and starts another."""
+    for keep, same in (((1,), True), ((), False)):
+        tr = PersonTracker(TrackerConfig(), 0.1)
+        t = 0.0
+        for _ in range(20):
+            tr.update(t, [_looking((3.0, 0.0), 0, RED)], lambda xy: True, keep=keep)
+            t = round(t + 0.1, 6)
+        for _ in range(150):  # 15 s unseen, the last 10 s with her old spot in view
+            tr.update(t, [], lambda xy, t=t: t > 7.0, keep=keep)
+            t = round(t + 0.1, 6)
+        for k in range(10):
+            tr.update(t, [_looking((18.0, 0.5), 0, UNSEEN if k < 2 else RED)], lambda xy: True, keep=keep)
+            t = round(t + 0.1, 6)
+        assert (1 in tr.tracks and len(tr.tracks) == 1) is same, (keep, list(tr.tracks))
+        if same:
+            assert tr.tracks[1].position[0] == pytest.approx(18.0, abs=0.5)
+
+
+def test_a_stranger_never_joins_the_locked_track() -> None:
+    """Someone in other clothes walking up where the locked worker was does not take her kept
+    track (appearance gate) and is never merged into it."""
+    tr = PersonTracker(TrackerConfig(), 0.1)
+    t = 0.0
+    for _ in range(20):
+        tr.update(t, [_looking((3.0, 0.0), 0, RED)], lambda xy: True, keep=(1,))
+        t = round(t + 0.1, 6)
+    for _ in range(30):
+        tr.update(t, [], lambda xy: False, keep=(1,))
+        t = round(t + 0.1, 6)
+    for _ in range(20):
+        tr.update(t, [_looking((3.5, 0.3), 1, GREEN)], lambda xy: True, keep=(1,))
+        t = round(t + 0.1, 6)
+    assert set(tr.tracks) == {1, 2}
+    assert tr.tracks[2].person_votes == {1: 20} and tr.tracks[1].person_votes == {0: 20}
+
+
+def test_a_noisy_far_detection_that_split_her_track_is_merged_back() -> None:
+    """At 12 m depth noise can throw one detection beyond every gate; her detections then
+    alternate between her track and the new one. One person, one detection per tick, same
+    clothes: the young track is merged into the kept one."""
+    tr = PersonTracker(TrackerConfig(), 0.1)
+    t = 0.0
+    for _ in range(20):
+        tr.update(t, [_looking((12.5, 0.0), 0, RED)], lambda xy: True, keep=(1,))
+        t = round(t + 0.1, 6)
+    xs = [10.8, 12.4, 11.0, 12.5, 11.1, 12.4, 11.2, 12.5]  # one far outlier, then alternating
+    for x in xs:
+        tr.update(t, [_looking((x, 0.0), 0, RED)], lambda xy: True, keep=(1,))
+        t = round(t + 0.1, 6)
+    assert list(tr.tracks) == [1]

@@ -9,6 +9,14 @@ after ``lost_after`` seconds without a following point its target is *lost* (the
 stop). Tracks outside the camera's view are kept much longer than tracks that should be
 visible but are not, since no detection is expected for them.
 
+A long-unseen track takes a detection only if it also *looks* like it: each track keeps a running
+mean of its appearance descriptors (clothing chromaticity, :mod:`agribot.perception.identity`)
+and a stale track refuses a detection whose descriptor is beyond ``appearance_gate`` of it. The
+tracks the caller names in ``keep`` (the locked worker's) are kept to the out-of-view lifetime
+even where they should be visible: the robot that turns back to where she was does not find her
+there, and she comes back later, further on, on the *same* track (no split) -- but a kept track
+that should have been dropped takes only a detection that positively matches its appearance.
+
 With lower-limb fusion enabled (``fuser_factory``, seed 001 Eq 1-2,
 :mod:`agribot.perception.fusion`) every track owns a :class:`LowerLimbFuser`; the Kalman
 filter then runs on the following point of the *fused* pose, predicted legs carry a track
@@ -21,8 +29,8 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Collection
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -32,6 +40,7 @@ from scipy.optimize import linear_sum_assignment
 from agribot.core import frames
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import FusedPose, LowerLimbFuser
+from agribot.perception.identity import appearance_distance
 
 
 @dataclass(frozen=True)
@@ -56,6 +65,12 @@ class TrackerConfig:
     drop_in_view: float = 4.0  # delete a visible-but-undetected track after this
     drop_out_of_view: float = 120.0  # delete an out-of-view track after this
     confirm_hits: int = 2
+    appearance_gate: float = 0.08  # [chromaticity] a stale track refuses a detection this unlike it
+    appearance_memory: float = 0.2  # weight of each new descriptor in a track's running mean
+
+
+REJOIN_YOUNG = 2.0  # [s] a track this young may be merged into the kept (locked) track it is
+REJOIN_LOOKS = 3  # descriptors the young track needs before its appearance decides that
 
 
 @dataclass(frozen=True)
@@ -92,6 +107,9 @@ class Track:
     fused: FusedPose | None = None  # this tick's fused lower limbs (when enabled)
     anchor: np.ndarray | None = None  # world (x, y) of the latest matched observation's anchor [m]
     appearance: np.ndarray | None = None  # the latest matched observation's descriptor (6,)
+    signature: np.ndarray | None = None  # running mean of its descriptors (6,), NaN for parts never seen
+    looks: int = 0  # detections with a descriptor folded into ``signature``
+    seen_with: frozenset[int] = frozenset()  # tracks detected on the same tick as this one (other people)
 
     @property
     def position(self) -> np.ndarray:
@@ -140,6 +158,8 @@ class PersonTracker:
         self._H = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
         self._R = np.eye(2) * point_sigma**2
         self._R_anchor = np.eye(2) * config.anchor_sigma**2
+        self._keep: frozenset[int] = frozenset()  # this update's kept tracks (see ``update``)
+        self.rejoined: list[tuple[int, int]] = []  # (kept id, young id merged into it) in the last update
 
     def _new_kf(self, xy: np.ndarray) -> KalmanFilter:
         kf = KalmanFilter(dim_x=4, dim_z=2)
@@ -150,14 +170,15 @@ class PersonTracker:
 
     def update(
         self, t: float, observations: list[Observation], in_view: Callable[[np.ndarray], bool],
-        pose: PoseEstimate | None = None,
+        pose: PoseEstimate | None = None, keep: Collection[int] = (),
     ) -> list[int]:
         """Predict every track to ``t``, associate ``observations``, update and prune.
 
         ``in_view(xy) -> bool`` says whether a world point should be visible to the camera.
         ``pose`` (the robot's pose estimate) is required when lower-limb fusion is enabled:
-        the fuser keeps its history in the world frame. Returns the ids of tracks deleted
-        this tick.
+        the fuser keeps its history in the world frame. ``keep``: track ids kept to
+        ``drop_out_of_view`` even in view (the locked worker's). Returns the ids of tracks
+        deleted this tick.
         """
         cfg = self.config
         if self.fuser_factory is not None and pose is None:
@@ -167,6 +188,8 @@ class PersonTracker:
             if t - tr.last_point > cfg.lost_after:
                 tr.kf.x[[1, 3]] = 0.0  # unobserved people are assumed to have stopped
             tr.kf.predict()
+        self._keep = frozenset(keep)
+        self.rejoined = []
         matched = self._associate(t, observations)
         predicted = self._predict_legs(t, pose)
         seen: set[int] = set()
@@ -201,6 +224,7 @@ class PersonTracker:
                     tr.anchor = ob.world.copy()
             seen.add(tid)
             self.tracks[tid].appearance = ob.appearance
+            self._remember_look(self.tracks[tid], ob.appearance)
             self.tracks[tid].person_votes[ob.person] += 1
             self.tracks[tid].last_person = ob.person
         if self.fuser_factory is not None and pose is not None:
@@ -209,10 +233,12 @@ class PersonTracker:
                     tr.fused = tr.fuser.step(t, None, pose, predicted.get(tid))
                     if tr.fused.point is not None:
                         self._correct(tr, robot_to_world(tr.fused.point, pose), t)
-        dropped = []
+        for tid in seen:  # tracks detected together are different people: never merged
+            self.tracks[tid].seen_with |= seen - {tid}
+        dropped = self._rejoin_kept(t)
         for tid, tr in list(self.tracks.items()):
             unseen = t - tr.last_seen
-            limit = cfg.drop_in_view if in_view(tr.position) else cfg.drop_out_of_view
+            limit = cfg.drop_in_view if in_view(tr.position) and tid not in self._keep else cfg.drop_out_of_view
             if unseen > limit or (tr.hits < cfg.confirm_hits and unseen > 0.5):
                 del self.tracks[tid]
                 dropped.append(tid)
@@ -260,13 +286,75 @@ class PersonTracker:
                     d = float(np.hypot(*(observations[j].world - tr.position)))
                     if tr.anchor is not None:
                         d = min(d, float(np.hypot(*(observations[j].world - tr.anchor))))
-                    if d <= g:
+                    if d <= g and (ids is not stale or self._looks_alike(tr, observations[j], t)):
                         cost[i, k] = d
             rows, cols = linear_sum_assignment(cost)
             for r, c in zip(rows, cols, strict=True):
                 if cost[r, c] < 1e6:
                     matched[free_obs[c]] = free[r]
         return matched
+
+    def _rejoin_kept(self, t: float) -> list[int]:
+        """Young tracks that are the kept (locked) worker herself, merged back into her track.
+
+        A young track (born within ``REJOIN_YOUNG`` s) is her when it has ``REJOIN_LOOKS``
+        descriptors whose running mean matches the kept track's within ``appearance_gate``, it
+        was never detected on the same tick as the kept track (one person, one detection), and it
+        lies where she could be: within the stale gate of the kept track (she walked on while
+        unseen and her first detections carried no usable descriptor, so the stale track could not
+        take them), or within ``second_gate`` of it (at long range depth noise sent one detection
+        beyond the association gate and her detections then alternate between two tracks). The
+        kept id takes over the state of whichever was seen last -- one track, no split. Returns
+        the young tracks merged away (their ids end, as for deleted tracks)."""
+        cfg, merged = self.config, []
+        for kid in self._keep:
+            kept = self.tracks.get(kid)
+            if kept is None or kept.signature is None:
+                continue
+            gate = max(min(cfg.gate + cfg.gate_growth * (t - kept.last_seen), cfg.gate_max), cfg.second_gate)
+            for yid, young in list(self.tracks.items()):
+                if (yid == kid or young.born < t - REJOIN_YOUNG or young.looks < REJOIN_LOOKS
+                        or young.signature is None or kid in young.seen_with):
+                    continue
+                d = appearance_distance(kept.signature, young.signature)
+                if not (math.isfinite(d) and d <= cfg.appearance_gate):
+                    continue
+                if float(np.hypot(*(young.position - kept.position))) > gate:
+                    continue
+                base = young if young.last_seen >= kept.last_seen else kept
+                self.tracks[kid] = replace(base, id=kid, born=kept.born, hits=kept.hits + young.hits,
+                                           person_votes=kept.person_votes + young.person_votes,
+                                           seen_with=kept.seen_with | young.seen_with)  # fmt: skip
+                del self.tracks[yid]
+                merged.append(yid)
+                self.rejoined.append((kid, yid))
+                break
+        return merged
+
+    def _remember_look(self, tr: Track, descriptor: np.ndarray | None) -> None:
+        """Fold a detection's descriptor (6,) into the track's running mean (per part seen)."""
+        if descriptor is None or not np.isfinite(descriptor).any():
+            return
+        tr.looks += 1
+        d = np.asarray(descriptor, dtype=float)
+        if tr.signature is None:
+            tr.signature = d.copy()
+            return
+        a = self.config.appearance_memory
+        old, new = np.isfinite(tr.signature), np.isfinite(d)
+        both = old & new
+        tr.signature[both] = (1.0 - a) * tr.signature[both] + a * d[both]
+        tr.signature[new & ~old] = d[new & ~old]
+
+    def _looks_alike(self, tr: Track, ob: Observation, t: float) -> bool:
+        """Whether a stale track may take ``ob`` by appearance: not clearly unlike it; for a kept
+        track past the in-view lifetime, positively like it (both descriptors known and close)."""
+        d = math.nan
+        if tr.signature is not None and ob.appearance is not None:
+            d = appearance_distance(tr.signature, np.asarray(ob.appearance, dtype=float))
+        if tr.id in self._keep and t - tr.last_seen > self.config.drop_in_view:
+            return math.isfinite(d) and d <= self.config.appearance_gate
+        return not (math.isfinite(d) and d > self.config.appearance_gate)
 
     def _predict_legs(self, t: float, pose: PoseEstimate | None) -> dict[int, np.ndarray]:
         """Track id -> this tick's lower-limb prediction (T', 6, 3), every track in one batch.

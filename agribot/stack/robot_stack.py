@@ -296,12 +296,18 @@ class RobotStack:
                 obs.append(ob)
                 view_of.append(view)
         self._clock.lap("geometry")
-        for tid in self.tracker.update(t, obs, self._in_view(pose), pose):
+        locked = self.locked  # the lock owner's track is kept for her return (no split)
+        for tid in self.tracker.update(t, obs, self._in_view(pose), pose, keep=() if locked is None else (locked,)):
             self.gesture.forget(tid)
             self.activity.forget(tid)
             self.gate.forget(tid)
             self.identity.forget(tid)
             self._labels.pop(tid, None)
+        for kid, _ in self.tracker.rejoined:  # her new detections continue her old track: fresh windows
+            self.gesture.forget(kid)
+            self.activity.forget(kid)
+            self.gate.forget(kid)
+            self._labels.pop(kid, None)
         # The tracker keeps the matched observation's skeleton object: that names each view's track.
         by_skeleton = {id(tr.skeleton): tr.id for tr in self.tracker.tracks.values() if tr.last_seen == t}
         for ob, view in zip(obs, view_of, strict=True):
