@@ -132,7 +132,8 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     than ``WALKING_AWAY``;
     "standing" or no label keeps it. A transition or loading label counts only within
     ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE``, with
-    no walking label held as long since (seed 000's cycle is harvest -> transition -> load: a
+    no walking held as long since -- a walking label, or her track's Kalman radial speed beyond
+    ``WALKING_AWAY`` (the recogniser may read a walk as standing) (seed 000's cycle is harvest -> transition -> load: a
     worker who walks up, or walks on and stands, is not loading). RUNNING while
     following; FAILURE when the target is lost (no fresh following point), so a sibling can halt.
     """
@@ -169,7 +170,9 @@ class FollowTarget(py_trees.behaviour.Behaviour):
                 self._last_harvest = snap.t
         else:
             self._harvest_since = None
-        if act == "walking":
+        person = snap.person(self.bb.locked_id)
+        moving = person is not None and abs(person.radial_speed) > WALKING_AWAY  # her track walks, whatever the label
+        if act == "walking" or moving:
             self._walking_since = snap.t if self._walking_since is None else self._walking_since
             if snap.t - self._walking_since >= HARVEST_EVIDENCE - 1e-9:
                 self._last_harvest = -math.inf  # she walked on since she picked: a new spot, not a load

@@ -122,6 +122,12 @@ def test_walking_on_after_picking_cancels_the_harvest_evidence() -> None:
     for _ in range(11):  # picking again at the new spot: the cycle starts over
         f.tick(2.0, "harvest_standing")
     assert f.tick(2.0, "transition") == pytest.approx(1.0)
+    f = _Follow()
+    for _ in range(11):
+        f.tick(2.0, "harvest_crouch")
+    for _ in range(11):  # the recogniser read her walk on as "standing"; her track walked at 0.5 m/s
+        f.tick(2.0, "standing", radial=0.5)
+    assert f.tick(2.0, "transition") == pytest.approx(2.0)
 
 
 def _reversals(vs: list[float], dt: float = 0.1) -> int:

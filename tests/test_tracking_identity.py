@@ -172,3 +172,23 @@ def test_a_noisy_far_detection_that_split_her_track_is_merged_back() -> None:
         tr.update(t, [_looking((x, 0.0), 0, RED)], lambda xy: True, keep=(1,))
         t = round(t + 0.1, 6)
     assert list(tr.tracks) == [1]
+
+
+def test_depth_noise_at_range_widens_the_gates_and_the_kalman_noise() -> None:
+    """An RGB-D camera measures range with noise growing as range²: at 12 m a person's detections
+    scatter a metre along the line of sight. The tracker's gates and measurement noise follow
+    ``depth_sigma`` (README "Tracking"), so she keeps one track and her smoothed position stays
+    within the scatter; without it (``depth_sigma=0``) the same detections split her."""
+    from agribot.navigation.localisation import PoseEstimate
+
+    rng = np.random.default_rng(5)
+    scatter = [12.0 + float(rng.normal(0.0, 0.5 * 0.005 * 144)) for _ in range(80)]
+    for sigma, one in ((0.005, True), (0.0, False)):
+        tr = PersonTracker(TrackerConfig(depth_sigma=sigma), 0.1)
+        ids: set[int] = set()
+        for k, x in enumerate(scatter):
+            tr.update(0.1 * k, [_obs((x, 0.0), 0)], lambda xy: True, PoseEstimate(0.0, 0.0, 0.0, 0.0))
+            ids |= set(tr.tracks)
+        assert (ids == {1}) is one, (sigma, ids)
+        if one:
+            assert abs(tr.tracks[1].position[0] - 12.0) < 0.5

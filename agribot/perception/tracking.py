@@ -58,6 +58,9 @@ class TrackerConfig:
     fused_accel_sigma: float = 2.0
     anchor_sigma: float = 0.15  # [m] visible-joint anchor, used (with fusion) while there are no legs
     second_gate: float = 1.5  # [m] wider gate for observations left over by recently seen tracks
+    depth_sigma: float = 0.005  # [m] the RGB-D camera's depth noise at 1 m, growing with range²: the
+    #   following point's radial noise is DEPTH_SHARE of it, added to the Kalman R along the line of
+    #   sight and (3 sigma) to the association gates -- at 12 m one metre, not a few centimetres
     recent: float = 1.0  # [s] a track seen this recently is associated first
     stale_exclusion: float = 3.0  # [m] long-unseen tracks never take detections this near a recent one
     outlier_sigmas: float = 4.0  # reject KF updates beyond this many innovation sigmas
@@ -69,6 +72,7 @@ class TrackerConfig:
     appearance_memory: float = 0.2  # weight of each new descriptor in a track's running mean
 
 
+DEPTH_SHARE = 0.5  # the following point averages several joints' depths: its noise relative to one joint's
 REJOIN_YOUNG = 2.0  # [s] a track this young may be merged into the kept (locked) track it is
 REJOIN_LOOKS = 3  # descriptors the young track needs before its appearance decides that
 
@@ -159,6 +163,7 @@ class PersonTracker:
         self._R = np.eye(2) * point_sigma**2
         self._R_anchor = np.eye(2) * config.anchor_sigma**2
         self._keep: frozenset[int] = frozenset()  # this update's kept tracks (see ``update``)
+        self._origin: np.ndarray | None = None  # the robot's world (x, y) [m] in this update (range noise)
         self.rejoined: list[tuple[int, int]] = []  # (kept id, young id merged into it) in the last update
 
     def _new_kf(self, xy: np.ndarray) -> KalmanFilter:
@@ -189,6 +194,7 @@ class PersonTracker:
                 tr.kf.x[[1, 3]] = 0.0  # unobserved people are assumed to have stopped
             tr.kf.predict()
         self._keep = frozenset(keep)
+        self._origin = None if pose is None else np.array([pose.x, pose.y])
         self.rejoined = []
         matched = self._associate(t, observations)
         predicted = self._predict_legs(t, pose)
@@ -266,9 +272,13 @@ class PersonTracker:
         stale = [tid for tid in self.tracks if tid not in recent]
 
         def gate_of(tr: Track) -> float:
-            return min(cfg.gate + cfg.gate_growth * (t - tr.last_seen), cfg.gate_max)
+            grown = min(cfg.gate + cfg.gate_growth * (t - tr.last_seen), cfg.gate_max)
+            return grown + 3.0 * self._range_noise(tr.position)
 
-        for ids, gate in ((recent, gate_of), (recent, lambda tr: cfg.second_gate), (stale, gate_of)):
+        def second_of(tr: Track) -> float:
+            return cfg.second_gate + 3.0 * self._range_noise(tr.position)
+
+        for ids, gate in ((recent, gate_of), (recent, second_of), (stale, gate_of)):
             free_obs = [j for j in range(len(observations)) if j not in matched]
             if ids is stale:
                 free_obs = [j for j in free_obs if not any(
@@ -394,14 +404,36 @@ class PersonTracker:
         """Kalman update with a following point (world x, y), gated on the innovation."""
         cfg = self.config
         y = point - self._H @ tr.kf.x
-        s = self._H @ tr.kf.P @ self._H.T + self._R
+        r = self._noise_cov(point)
+        s = self._H @ tr.kf.P @ self._H.T + r
         m2 = float(y @ np.linalg.solve(s, y))
         if m2 <= cfg.outlier_sigmas**2 or t - tr.last_point > cfg.lost_after:
             if m2 > cfg.outlier_sigmas**2:  # re-acquired after a gap: reset
                 tr.kf = self._new_kf(point)
             else:
-                tr.kf.update(point)
+                tr.kf.update(point, R=r)
             tr.last_point = t
+
+    def _range_noise(self, xy: np.ndarray) -> float:
+        """The following point's radial depth noise [m] at world ``xy`` (1 sigma): DEPTH_SHARE x
+        depth_sigma x range² from the robot of this update (0 without a pose)."""
+        if self._origin is None:
+            return 0.0
+        r2 = float((xy[0] - self._origin[0]) ** 2 + (xy[1] - self._origin[1]) ** 2)
+        return DEPTH_SHARE * self.config.depth_sigma * r2
+
+    def _noise_cov(self, xy: np.ndarray) -> np.ndarray:
+        """Measurement covariance (2, 2) of a following point at world ``xy``: the base R plus the
+        depth noise along the line of sight (the camera measures range badly, bearing well)."""
+        n = self._range_noise(xy)
+        if n <= 0.0 or self._origin is None:
+            return self._R
+        u = np.asarray(xy[:2], dtype=float) - self._origin
+        norm = float(np.hypot(*u))
+        if norm < 1e-6:
+            return self._R
+        u /= norm
+        return self._R + n * n * np.outer(u, u)
 
     def target_ok(self, tid: int | None, t: float) -> bool:
         """Whether track ``tid`` has a following point fresh enough to drive to.

@@ -18,8 +18,9 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
 - ride: ``accel_reversals_per_s`` (sign changes of the commanded acceleration beyond
   ``ACCEL_NOISE``), ``rms_jerk`` [m/s^3], ``mean_dv`` [m/s per tick], ``max_accel`` [m/s^2]
   (against the robot's limit), ``reversing_still`` (reversing ticks with her still, any activity);
-- gestures: every true command gesture the robot was meant to obey (from the locked worker,
-  a lock while nobody is locked, anyone's emergency stop; none while the stop is latched):
+- gestures: every true command gesture the robot was meant to obey (a lock while nobody is
+  locked, any other command from the locked worker, anyone's emergency stop; none while the
+  stop is latched):
   ``obeyed_3s`` share obeyed within 3 s of its start, ``wrong_commands`` per attempt, and
   ``false_commands_per_10min``: commands obeyed with no such gesture in the 3 s before;
 - lock: ``lock_drops`` (the lock lost while she was within the camera's range) per hour of
@@ -162,8 +163,10 @@ def gesture_figures(rec: Recorder) -> dict[str, Any]:
             continue
         i = at(onset)
         locked, mode = s.locked_worker[i], s.mode[i]
+        # A lock is meant while nobody is locked (from the locked worker herself it changes nothing);
+        # any other command from the locked worker; anyone's emergency stop.
         meant = mode != "emergency_stop" and (
-            command == "emergency_stop" or locked == worker or (command == "lock" and locked == ""))
+            command == "emergency_stop" or (locked == "" if command == "lock" else locked == worker))
         window = [k for k, e in enumerate(accepted)
                   if e["worker"] == worker and onset - 0.05 <= e["t"] <= onset + OBEY_WINDOW]
         explained.update(window)
