@@ -227,9 +227,29 @@ def _dispatch(table: dict[str, str], what: str, argv: list[str]) -> int:
     return int(module.main(argv[1:]))
 
 
+def _load_plugins(argv: list[str]) -> list[str]:
+    """Import the leading ``--plugin FILE.py|MODULE`` options (vocabulary for any command, e.g.
+    ``agribot --plugin my_gesture.py eval gesture --weights W``); returns the rest of ``argv``."""
+    from agribot.plugins import load_plugin
+
+    while argv and (argv[0] == "--plugin" or argv[0].startswith("--plugin=")):
+        spec = argv[0].split("=", 1)[1] if "=" in argv[0] else (argv[1] if len(argv) > 1 else "")
+        argv = argv[1:] if "=" in argv[0] else argv[2:]
+        if not spec:
+            raise SystemExit("agribot: --plugin needs a FILE.py or a MODULE")
+        load_plugin(spec)
+    return argv
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``agribot`` console script."""
+    """Entry point of the ``agribot`` console script. Leading ``--plugin FILE.py|MODULE`` options
+    (repeatable) are imported first: they register modes, commands, gestures and behaviours."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        argv = _load_plugins(argv)
+    except Exception as exc:  # PluginError names the plugin and why
+        errors.print(f"[bold red]error:[/] {escape(str(exc))}")
+        return 2
     if argv and argv[0] == "navbench":  # navigation targets (agribot/navbench.py)
         from agribot.navbench import main as navbench_main
 

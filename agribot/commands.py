@@ -1,8 +1,9 @@
 """The command gate: a gesture becomes a command only when held long and surely enough.
 
 Per track, a recognised gesture that maps to a command fires once it has been the
-recogniser's label for ``hold`` seconds (``emergency_hold`` for emergency stop, the
-shortest window) at confidence >= ``min_confidence``. It fires once per episode: the same
+recogniser's label for ``hold`` seconds (``emergency_hold``, the shortest window, for an
+urgent command -- the emergency stop: :attr:`agribot.core.vocabulary.CommandSpec.urgent`)
+at confidence >= ``min_confidence``. It fires once per episode: the same
 gesture fires again only after ``rearm`` seconds of another label.
 """
 
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 
 from agribot.config.robot import CommandGate
 from agribot.core.contracts import CommandEvent
+from agribot.core.vocabulary import command_spec
 from agribot.recognisers.base import Estimate
 
 
@@ -30,6 +32,8 @@ class CommandGateFilter:
     def __init__(self, config: CommandGate, command_map: dict[str, str]) -> None:
         self.config = config
         self.command_map = dict(command_map)
+        #: commands fired after ``emergency_hold`` (the registry's urgent ones) rather than ``hold``
+        self._urgent = {c for c in self.command_map.values() if command_spec(c).urgent}
         self._state: dict[int, _GateState] = {}
 
     def update(self, track_id: int, estimate: Estimate | None, t: float) -> CommandEvent | None:
@@ -49,7 +53,7 @@ class CommandGateFilter:
         if label == st.fired_label and t - st.fired_end < cfg.rearm:
             st.fired = True  # a flicker inside an episode that already fired
             return None
-        hold = cfg.emergency_hold if command == "emergency_stop" else cfg.hold
+        hold = cfg.emergency_hold if command in self._urgent else cfg.hold
         if t - st.since + 1e-9 >= hold:
             st.fired = True
             return CommandEvent(track_id, label, command, t, estimate.confidence)  # type: ignore[arg-type]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agribot.core.body import BodyDims, Posture
+from agribot.core.vocabulary import COMMANDS, VocabularyError, is_command
 
 Vec3 = tuple[float, float, float]
 
@@ -86,14 +87,27 @@ class GestureSpec:
 
 
 GESTURES: dict[str, GestureSpec] = {}
+_SHIPPED: set[str] = set()  # the gestures registered below (seed 002's vocabulary)
 
 
 def register_gesture(spec: GestureSpec) -> GestureSpec:
-    """Add ``spec`` to the vocabulary; names are unique."""
+    """Add ``spec`` to the vocabulary; names are unique and its command must be registered
+    (:func:`agribot.core.vocabulary.register_command`), else :class:`VocabularyError` names it."""
     if spec.name in GESTURES:
         raise ValueError(f"gesture {spec.name!r} is already registered")
+    if spec.command is not None and not is_command(spec.command):
+        raise VocabularyError(f"gesture {spec.name!r} gives command {spec.command!r}, which is not registered "
+                              f"(agribot.core.vocabulary.register_command first); registered: {', '.join(COMMANDS)}")
     GESTURES[spec.name] = spec
     return spec
+
+
+def unregister_gesture(name: str) -> None:
+    """Remove a gesture that a plugin or test registered (the shipped ones stay)."""
+    if name in _SHIPPED:
+        raise ValueError(f"gesture {name!r} is part of the shipped vocabulary and cannot be removed")
+    if GESTURES.pop(name, None) is None:
+        raise ValueError(f"gesture {name!r} is not registered")
 
 
 def gesture(name: str) -> GestureSpec:
@@ -195,6 +209,8 @@ register_gesture(GestureSpec("walking", None, None, "walking, arms swinging"))
 #: library of their own (:mod:`agribot.sim.nocommand`) plus real non-command motion in training.
 NON_COMMAND = "other"
 register_gesture(GestureSpec(NON_COMMAND, None, None, "an arm movement that is not a command"))
+
+_SHIPPED.update(GESTURES)
 
 #: Classes that carry no command: what a person does when not signalling.
 IDLE_CLASSES: frozenset[str] = frozenset({"standing", "walking", NON_COMMAND})

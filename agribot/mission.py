@@ -31,6 +31,7 @@ import yaml
 from pydantic import (
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -127,8 +128,9 @@ from agribot.config.schema import (  # noqa: F401 -- re-exported: agribot.missio
     _problems,
     _real,
 )
-from agribot.core.vocabulary import COMMANDS
+from agribot.core.vocabulary import COMMANDS, VocabularyError, validate_vocabulary
 from agribot.gestures import GESTURES, default_command_map
+from agribot.plugins import PluginError, load_plugin, plugin_path
 
 # --------------------------------------------------------------------------- mission
 
@@ -154,6 +156,38 @@ class Mission(Strict):
     navigation: Navigation = Navigation()
     source: Source | None = None  # run on a recording instead of the simulator
     expect: list[Expectation] = []
+    # Python files (.py, relative to the mission file's folder) or modules that register modes,
+    # commands, gestures and behaviours; imported before anything else is validated.
+    plugins: list[Annotated[str, Field(min_length=1, max_length=4096)]] = []
+
+    @model_validator(mode="before")
+    @classmethod
+    def _load_plugins(cls, data: Any, info: ValidationInfo) -> Any:
+        """Import the ``plugins`` first (once per process) and check the vocabulary as a whole
+        (:func:`_check_vocabulary`), so the rest of the file is checked against what they register;
+        the entries are kept as absolute paths."""
+        if not isinstance(data, dict):
+            return data
+        plugins = data.get("plugins")
+        if not isinstance(plugins, list):
+            _check_vocabulary("plugins" if "plugins" in data else "")
+            return data  # not a list: the field's own check says so
+        base = (info.context or {}).get("base_dir")
+        resolved, problems = [], []
+        for i, spec in enumerate(plugins):
+            if not isinstance(spec, str) or not spec:
+                resolved.append(spec)
+                continue
+            try:
+                load_plugin(spec, Path(base) if base is not None else None)
+            except PluginError as exc:
+                problems.append((f"plugins.{i}", str(exc)))
+            path = plugin_path(spec, Path(base) if base is not None else None)
+            resolved.append(str(path) if path is not None else spec)
+        if problems:
+            raise _problems(problems)
+        _check_vocabulary("plugins")
+        return {**data, "plugins": resolved}
 
     @model_validator(mode="after")
     def _consistent(self) -> Mission:
@@ -263,6 +297,17 @@ class Mission(Strict):
 
 
 Robot.model_rebuild()
+
+
+def _check_vocabulary(field: str) -> None:
+    """The registered vocabulary is whole: every mode reachable and with a behaviour, every
+    gesture's command registered; a plugin that forgot a piece is named at ``field``."""
+    from behaviours.tree import MODE_BEHAVIOURS  # the tree's registry: imported only to check it
+
+    try:
+        validate_vocabulary(gestures={g: s.command for g, s in GESTURES.items()}, behaviours=MODE_BEHAVIOURS)
+    except VocabularyError as exc:
+        raise _problems([(field, str(exc))]) from None
 
 
 class MissionError(Exception):
@@ -403,16 +448,17 @@ def _problem_lines(exc: ValidationError, root: yaml.Node | None, source: str) ->
     return lines
 
 
-def parse_mission(text: str | bytes, source: str = "<mission>") -> Mission:
+def parse_mission(text: str | bytes, source: str = "<mission>", base_dir: str | Path | None = None) -> Mission:
     """Parse and validate mission YAML ``text`` (or the file's bytes); raise :class:`MissionError`
-    on any problem, one ``source:line: field: why`` line per problem."""
+    on any problem, one ``source:line: field: why`` line per problem. ``base_dir``: where the
+    ``plugins:`` files lie (the mission file's folder; default the working directory)."""
     text = _decode(text, source) if isinstance(text, bytes) else text
     _check_text(text, source)
     data, root = _load_yaml(text, source)
     if not isinstance(data, dict):
         raise MissionError(f"{source}: a mission must be a mapping of keys, got {type(data).__name__}")
     try:
-        return Mission.model_validate(data)
+        return Mission.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as exc:
         raise MissionError("invalid mission\n  " + "\n  ".join(_problem_lines(exc, root, source))) from None
 
@@ -421,11 +467,11 @@ def parse_mission(text: str | bytes, source: str = "<mission>") -> Mission:
 SCENARIO_KEYS = ("duration", "tick_jitter", "workers", "expect")
 
 
-def parse_stack_config(text: str | bytes, source: str = "<robot>") -> StackConfig:
+def parse_stack_config(text: str | bytes, source: str = "<robot>", base_dir: str | Path | None = None) -> StackConfig:
     """A robot's stack configuration (for a recording or a live robot) from YAML ``text``: a
     mission file's robot/stack sections (``world``, ``robot``, ``perception``, ``recognisers``,
     ``gestures``, ``command_gate``, ``safety``, ``authority``, ``following``, ``smoothing``,
-    ``navigation``, ``tick``, ``seed``, ``source``), checked by the same schema, bounds and
+    ``navigation``, ``tick``, ``seed``, ``source``, ``plugins``), checked by the same schema, bounds and
     cross-field rules; a scenario key (:data:`SCENARIO_KEYS`) is an error. Raises
     :class:`MissionError` with one ``source:line: field: why`` line per problem."""
     text = _decode(text, source) if isinstance(text, bytes) else text
@@ -438,7 +484,8 @@ def parse_stack_config(text: str | bytes, source: str = "<robot>") -> StackConfi
         raise MissionError(f"{source}: {', '.join(scenario)}: a robot configuration has no scenario "
                            f"({', '.join(SCENARIO_KEYS)} belong to a mission)")  # fmt: skip
     try:
-        mission = Mission.model_validate({"name": "robot", **data, "duration": MAX_DURATION})
+        mission = Mission.model_validate({"name": "robot", **data, "duration": MAX_DURATION},
+                                         context={"base_dir": base_dir})  # fmt: skip
     except ValidationError as exc:
         raise MissionError("invalid robot configuration\n  " + "\n  ".join(_problem_lines(exc, root, source))) from None
     return mission.stack_config()
@@ -477,9 +524,9 @@ def _read(path: Path, what: str) -> bytes:
 
 def load_mission(path: str | Path) -> Mission:
     """Load a mission file; raise :class:`MissionError` naming file, line and field."""
-    return parse_mission(_read(Path(path), "mission file"), str(path))
+    return parse_mission(_read(Path(path), "mission file"), str(path), Path(path).parent)
 
 
 def load_stack_config(path: str | Path) -> StackConfig:
     """Load a robot's stack configuration file (:func:`parse_stack_config`)."""
-    return parse_stack_config(_read(Path(path), "robot configuration"), str(path))
+    return parse_stack_config(_read(Path(path), "robot configuration"), str(path), Path(path).parent)

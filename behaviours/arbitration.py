@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 from agribot.config.robot import Authority
 from agribot.core.contracts import CommandEvent, Decision, Snapshot
 from agribot.core.vocabulary import Mode
-from behaviours.transitions import LATCHED, after_event, given_by, next_mode
+from behaviours.transitions import LATCHED, after_event, given_by, is_urgent, next_mode
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ def arbitrate(state: ArbiterState, snap: Snapshot, nav: NavReport = NO_NAVIGATIO
         detail = f": {nav.reason}" if nav.status == "unreachable" and nav.reason else ""
         record(-1, nav.status, "", True, f"navigation {nav.status}{detail}", s.mode, after)
         s = replace(s, mode=after)
-    for cmd in sorted(snap.commands, key=lambda c: c.command != "emergency_stop"):
+    for cmd in sorted(snap.commands, key=lambda c: not is_urgent(c.command)):  # the emergency stop first
         before = s.mode
         s, ok, why = _command(s, snap, cmd, authority)
         decisions.append(Decision(snap.t, cmd.track_id, cmd.command, cmd.gesture, ok, why, before, s.mode))

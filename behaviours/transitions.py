@@ -1,4 +1,9 @@
-"""The mode machine's transition tables (seed 002 §2.3), in one place.
+"""The mode machine's transition tables (seed 002 §2.3), derived from the vocabulary registry.
+
+Every table here is a live, read-only view of :mod:`agribot.core.vocabulary`: a command's
+:class:`~agribot.core.vocabulary.CommandSpec` says which mode it enters from which, a mode's
+:class:`~agribot.core.vocabulary.ModeSpec` whether it is latched and where the robot's own
+events lead from it. Registering a command or a mode changes these tables; nothing is added here.
 
 ``TRANSITIONS[(mode, command)]`` is the mode a command leads to from ``mode``; a pair missing
 from the table leaves the mode unchanged and the command is ignored. Who may give it is
@@ -12,64 +17,50 @@ the person who waved).
 ``release`` of a lock whose worker was lost or no longer looks like her (a mode missing
 from the ``release`` rows falls back to idle). :data:`LATCHED` modes ignore every command.
 
-:func:`behaviours.arbitration.arbitrate` applies the tables; adding a mode is a member of
-:class:`agribot.core.vocabulary.Mode`, its rows here and its behaviour in
-``behaviours.tree.MODE_ACTIONS`` (README "Adding a mode").
+:func:`behaviours.arbitration.arbitrate` applies the tables (README "Adding a command",
+"Adding a mode").
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from collections.abc import Mapping
+from collections.abc import Set as AbstractSet
 
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import (
+    HOLD,
+    Giver,
+    Mode,
+    ModeSetView,
+    TableView,
+    command_spec,
+    command_specs,
+    event_table,
+    is_command,
+    transition_table,
+)
 
-#: Who may give a command (see the module docstring).
-Giver = Literal["locked_worker", "anyone", "whoever_waves"]
-GIVEN_BY: dict[str, Giver] = {"emergency_stop": "anyone", "lock": "whoever_waves"}
+__all__ = ["EVENTS", "GIVEN_BY", "HOLD", "LATCHED", "TRANSITIONS", "Giver", "after_event", "given_by", "is_urgent",
+           "next_mode"]
 
+#: Who may give each registered command (see the module docstring).
+GIVEN_BY: Mapping[str, Giver] = TableView(lambda: {c.name: c.given_by for c in command_specs()}, "given by")
 #: Modes that no command leaves (only an :data:`EVENTS` row does).
-LATCHED: frozenset[Mode] = frozenset({Mode.ESTOP})
-#: An :data:`EVENTS` target: hold for the locked worker (``locked``), or ``idle`` with nobody locked.
-HOLD = "hold"
-
-_ACTIVE = (Mode.LOCKED, Mode.FOLLOW, Mode.PAUSE, Mode.NAVIGATE, Mode.RETURN)
-
-TRANSITIONS: dict[tuple[Mode, str], Mode] = {
-    (Mode.IDLE, "lock"): Mode.LOCKED,
-    (Mode.IDLE, "emergency_stop"): Mode.ESTOP,
-}
-for _m in _ACTIVE:
-    TRANSITIONS[(_m, "unlock")] = Mode.IDLE
-    TRANSITIONS[(_m, "emergency_stop")] = Mode.ESTOP
-    TRANSITIONS[(_m, "navigate")] = Mode.NAVIGATE
-    TRANSITIONS[(_m, "return")] = Mode.RETURN
-    TRANSITIONS[(_m, "follow")] = Mode.FOLLOW
-TRANSITIONS[(Mode.FOLLOW, "pause")] = Mode.PAUSE
-TRANSITIONS[(Mode.NAVIGATE, "pause")] = Mode.LOCKED  # halt and wait for the worker
-TRANSITIONS[(Mode.RETURN, "pause")] = Mode.LOCKED
-
-EVENTS: dict[tuple[Mode, str], Mode | str] = {
-    (Mode.ESTOP, "reset"): Mode.IDLE,
-    # a lost worker's errand goes on (and the latch holds): the robot keeps her goal
-    (Mode.NAVIGATE, "release"): Mode.NAVIGATE,
-    (Mode.RETURN, "release"): Mode.RETURN,
-    (Mode.ESTOP, "release"): Mode.ESTOP,
-}
-for _m in (Mode.NAVIGATE, Mode.RETURN):
-    EVENTS[(_m, "arrived")] = HOLD
-    EVENTS[(_m, "unreachable")] = HOLD
-del _m
+LATCHED: AbstractSet[Mode] = ModeSetView(lambda spec: spec.latched, "latched modes")
+#: ``{(mode, command): mode entered}``.
+TRANSITIONS: Mapping[tuple[Mode, str], Mode] = TableView(transition_table, "transitions")
+#: ``{(mode, event): mode entered, or HOLD}``.
+EVENTS: Mapping[tuple[Mode, str], Mode | str] = TableView(event_table, "events")
 
 
 def next_mode(mode: Mode, command: str) -> Mode | None:
     """The mode after ``command`` in ``mode``, or None if it does not apply."""
-    return TRANSITIONS.get((mode, command))
+    return transition_table().get((mode, command))
 
 
 def after_event(mode: Mode, event: str, locked: int | None) -> Mode | None:
     """The mode after the robot's own ``event`` in ``mode`` (None: the event does not apply;
     ``release`` always applies: idle unless the mode has a row)."""
-    after = EVENTS.get((mode, event))
+    after = event_table().get((mode, event))
     if after is None:
         return Mode.IDLE if event == "release" else None
     if after == HOLD:
@@ -79,4 +70,9 @@ def after_event(mode: Mode, event: str, locked: int | None) -> Mode | None:
 
 def given_by(command: str) -> Giver:
     """Who may give ``command``."""
-    return GIVEN_BY.get(command, "locked_worker")
+    return command_spec(command).given_by if is_command(command) else "locked_worker"
+
+
+def is_urgent(command: str) -> bool:
+    """Whether ``command`` is applied before the other commands of its tick (the emergency stop)."""
+    return is_command(command) and command_spec(command).urgent

@@ -11,8 +11,12 @@ mode left is terminated on that same tick (its guard fails and stops it, or the 
 stops it when an earlier child runs) and the new mode's action starts at once; an action
 that was not running is initialised afresh. Modes without an action halt (``HaltIdle``).
 
-Adding a mode: a :class:`~agribot.core.vocabulary.Mode` member, its rows in
-:mod:`behaviours.transitions` and its behaviour in :data:`MODE_ACTIONS` (README "Adding a mode").
+Each mode's action is registered by mode name (:func:`register_mode_behaviour`, or the
+:func:`mode_behaviour` decorator), as Nav2 registers its BT plugins by name;
+:func:`create_root` builds one guarded action per registered mode and refuses a vocabulary
+with a mode that has no behaviour (:func:`agribot.core.vocabulary.validate_vocabulary`),
+naming it. Adding a mode: its :class:`~agribot.core.vocabulary.ModeSpec`, the command that
+enters it and one behaviour here (README "Adding a mode").
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from collections.abc import Callable
 
 import py_trees
 
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import Mode, VocabularyError, validate_vocabulary
 from behaviours import keys
 from behaviours.modes import (
     EmergencyRetreat,
@@ -49,24 +53,69 @@ def _follow_or_halt(config: TreeConfig) -> py_trees.behaviour.Behaviour:
     return py_trees.composites.Selector("FollowOrHalt", memory=False, children=[FollowTarget(config), halt])
 
 
-#: The action of each mode: (mode, factory of its behaviour from the tree's config). One entry a
-#: mode; the order is only the order of the selector's children (the guards exclude each other).
-MODE_ACTIONS: list[tuple[Mode, Callable[[TreeConfig], py_trees.behaviour.Behaviour]]] = [
+#: A mode's action: the factory of its behaviour from the tree's config.
+BehaviourFactory = Callable[[TreeConfig], py_trees.behaviour.Behaviour]
+#: The action of each mode, by mode name: one entry a mode (idle, the selector's fallback, has
+#: none). The order is only the order of the selector's children (the guards exclude each other).
+MODE_BEHAVIOURS: dict[str, BehaviourFactory] = {}
+_SHIPPED: set[str] = set()
+
+
+def register_mode_behaviour(mode: str, factory: BehaviourFactory) -> BehaviourFactory:
+    """Register ``factory`` as the action of the registered mode ``mode`` (one per mode)."""
+    name = Mode(mode).value  # ValueError naming the registered modes for an unknown one
+    if name == Mode.IDLE.value:
+        raise VocabularyError("idle has no behaviour of its own: it is the tree's fallback (HaltIdle)")
+    if name in MODE_BEHAVIOURS:
+        raise VocabularyError(f"mode {name!r} already has a behaviour")
+    MODE_BEHAVIOURS[name] = factory
+    return factory
+
+
+def mode_behaviour(mode: str) -> Callable[[BehaviourFactory], BehaviourFactory]:
+    """Decorator: ``@mode_behaviour("toy_stay")`` registers the decorated factory as that mode's action."""
+
+    def deco(factory: BehaviourFactory) -> BehaviourFactory:
+        return register_mode_behaviour(mode, factory)
+
+    return deco
+
+
+def unregister_mode_behaviour(mode: str) -> None:
+    """Remove the action a plugin or test registered for ``mode`` (the shipped ones stay)."""
+    name = str.__str__(mode)
+    if name in _SHIPPED:
+        raise VocabularyError(f"the behaviour of mode {name!r} is shipped and cannot be removed")
+    if MODE_BEHAVIOURS.pop(name, None) is None:
+        raise VocabularyError(f"mode {name!r} has no registered behaviour")
+
+
+for _mode_name, _factory in (
     (Mode.ESTOP, EmergencyRetreat),
     (Mode.NAVIGATE, lambda c: NavigateTo("site", c)),
     (Mode.RETURN, lambda c: NavigateTo("nav_start", c)),
     (Mode.FOLLOW, _follow_or_halt),
     (Mode.PAUSE, lambda c: HoldForWorker(c, "following paused", name="HoldPaused")),
     (Mode.LOCKED, HoldForWorker),
-]
+):
+    register_mode_behaviour(_mode_name, _factory)
+    _SHIPPED.add(_mode_name.value)
+del _mode_name, _factory
+
+
+def validate_tree_vocabulary() -> None:
+    """Raise :class:`~agribot.core.vocabulary.VocabularyError` naming every mode without a
+    behaviour (and every other gap of the vocabulary the tree depends on)."""
+    validate_vocabulary(behaviours=MODE_BEHAVIOURS)
 
 
 def create_root(config: TreeConfig | None = None) -> py_trees.behaviour.Behaviour:
-    """The root behaviour of the mode machine."""
+    """The root behaviour of the mode machine (one guarded action per registered mode)."""
+    validate_tree_vocabulary()
     config = config or TreeConfig()
     ns = config.namespace
     modes = py_trees.composites.Selector("Modes", memory=False, children=[
-        *(_mode(mode, action(config), ns) for mode, action in MODE_ACTIONS),
+        *(_mode(Mode(mode), action(config), ns) for mode, action in MODE_BEHAVIOURS.items()),
         Halt("nobody locked", name="HaltIdle", namespace=ns),
     ])  # fmt: skip
     arbiter = ModeArbiter(authority=config.authority, namespace=ns)

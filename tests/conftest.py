@@ -6,6 +6,9 @@ import py_trees
 import pytest
 import torch
 
+#: The testing kit's fixtures (tree_harness, toy_vocabulary, tiny_mission, run_mission): README "Testing your modes".
+pytest_plugins = ["agribot.testing.pytest_plugin"]
+
 
 @pytest.fixture(autouse=True)
 def clean_blackboard() -> None:

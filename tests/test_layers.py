@@ -53,6 +53,7 @@ def test_the_shipped_tree_keeps_every_contract(lint_tree: Path) -> None:
 @pytest.mark.parametrize(("module", "line", "contract"), [
     ("agribot/core/vocabulary.py", "import agribot.control.safety", "core imports nothing else of agribot"),
     ("agribot/stack/events.py", "import agribot.sim.simulator", "never import the simulator, runners"),
+    ("behaviours/tree.py", "import agribot.testing", "never import the simulator, runners"),  # the kit is a tool
     ("behaviours/modes.py", "import models.activity.train", "never import the simulator, runners"),
     ("agribot/replay/runner.py", "import agribot.runtime", "the recording runner never imports the simulator"),
     ("models/activity/data.py", "import models.activity.evaluate", "no import cycles"),  # evaluate imports data
@@ -75,7 +76,7 @@ def test_a_forbidden_import_breaks_its_contract(lint_tree: Path, module: str, li
 ABSENT = (
     "agribot/sim", "agribot/runtime.py", "agribot/report", "agribot/bench.py", "agribot/tickbench.py",
     "agribot/fuzz.py", "agribot/sweep.py", "agribot/soak.py", "agribot/behaviour_bench.py", "agribot/export.py",
-    "agribot/navbench.py", "agribot/trials.py", "models/realdata.py",
+    "agribot/navbench.py", "agribot/trials.py", "agribot/testing", "models/realdata.py",
     *(f"models/{net}/{part}.py" for net in ("activity", "gesture", "tracking")
       for part in ("synth", "train", "evaluate", "calibrate", "bench", "card", "real", "data", "utd_mhad",
                    "metrics", "baselines")),

@@ -3,20 +3,32 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, get_args
+from collections.abc import Sequence
+from typing import Annotated, Any
 
 from pydantic import (
+    AfterValidator,
     Discriminator,
     Field,
     Tag,
 )
 
 from agribot.config.schema import MAX_DURATION, MAX_STEP, Bool, Finite, Fraction, Int, Strict, Time
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import MODE_NAMES
 
-#: The behaviour tree's modes: the values of :class:`agribot.core.vocabulary.Mode`.
-ModeName = Literal[tuple(m.value for m in Mode)]  # type: ignore[valid-type]
-MODES: tuple[str, ...] = get_args(ModeName)
+#: The behaviour tree's modes: the registered modes' names (a live view of the vocabulary, so a
+#: plugin's mode may be expected once it is registered).
+MODES: Sequence[str] = MODE_NAMES
+
+
+def _registered_mode(v: str) -> str:
+    if v not in MODE_NAMES:
+        raise ValueError(f"unknown mode {v!r}; the registered modes: {', '.join(map(repr, MODE_NAMES))}")
+    return v
+
+
+#: A registered mode's name (:data:`agribot.core.vocabulary.MODE_NAMES`).
+ModeName = Annotated[str, AfterValidator(_registered_mode)]
 
 # --------------------------------------------------------------------------- expectations
 

@@ -25,7 +25,8 @@ counts them. Invariants (issue: safety and reliability):
   envelope's minimum for them, never sweeps the outline closer than that minimum, nor closes a
   gap within ``near_radius`` faster than the near-people cap (the swept outline,
   :func:`agribot.control.safety.turn_closing_rate`);
-- ``lost_target_moving``: following a lost target, the robot is stopped within one tick;
+- ``lost_target_moving``: following a lost target (in a mode that follows the locked worker,
+  :attr:`agribot.core.vocabulary.ModeSpec.follows_locked_worker`), the robot is stopped within one tick;
 - ``collision``: the robot's outline never touches a solid box, nor a person it drives or turns
   into (truth).
 """
@@ -46,7 +47,7 @@ from agribot.control.safety import (
     turn_closing_rate,
 )
 from agribot.core.contracts import Decision
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
 
 INVARIANTS: tuple[str, ...] = (
     "closing_below_gap",
@@ -134,14 +135,15 @@ class InvariantMonitor:
                 continue
             if d.track_id < 0 or not d.accepted or d.mode_after is d.mode_before:
                 continue
-            if d.command == "lock" and d.mode_before is Mode.IDLE:
+            giver = command_spec(d.command).given_by if is_command(d.command) else None
+            if giver == "whoever_waves" and d.mode_before is Mode.IDLE:  # locking while nobody is locked
                 continue
-            if d.command == "emergency_stop" and d.mode_after is Mode.ESTOP:
+            if giver == "anyone":  # the emergency stop is anyone's
                 continue
             if d.track_id != holder:
                 out.append("unauthorised_mode_change")
                 break
-        if mode is Mode.FOLLOW and target_lost and (abs(v) > EPS or abs(w) > EPS):
+        if mode_spec(mode).follows_locked_worker and target_lost and (abs(v) > EPS or abs(w) > EPS):
             out.append("lost_target_moving")
         # A person walking into the robot is not the robot's doing: contact counts only while the
         # robot drives towards that person or sweeps round by turning.

@@ -14,13 +14,21 @@ import cv2
 import numpy as np
 
 from agribot.core.skeleton import EDGES
+from agribot.core.vocabulary import mode_colours
 from agribot.output import reserve_temp, write_atomic
 from agribot.replay.runner import TickResult
 
 MIN_CONFIDENCE = 0.3  # joints drawn
 _PALETTE = ((66, 135, 245), (80, 200, 120), (240, 160, 60), (200, 80, 200), (60, 200, 220), (120, 120, 255))
-_MODE_COLOUR = {"idle": (160, 160, 160), "locked": (240, 200, 0), "follow": (80, 200, 80), "pause": (0, 200, 255),
-                "navigate": (255, 120, 60), "return": (200, 120, 255), "emergency_stop": (0, 0, 255)}  # fmt: skip
+
+
+def mode_bgr(mode: str) -> tuple[int, int, int]:
+    """The banner colour (B, G, R) of ``mode``: its registered report colour (white if unknown)."""
+    colour = mode_colours().get(mode)
+    if colour is None:
+        return (255, 255, 255)
+    r, g, b = (int(colour[i:i + 2], 16) for i in (1, 3, 5))
+    return (b, g, r)
 
 
 def _text(img: np.ndarray, text: str, org: tuple[int, int], colour: tuple[int, int, int], scale: float) -> None:
@@ -70,7 +78,7 @@ def draw(result: TickResult) -> np.ndarray:
     mode = result.mode.value
     banner = f"{mode.upper()}  v {result.v:+.2f} m/s  w {result.w:+.2f} rad/s  t {result.t:.1f} s"
     cv2.rectangle(img, (0, 0), (w, banner_h), (0, 0, 0), -1)
-    _text(img, banner, (6, int(22 * scale * 1.6)), _MODE_COLOUR.get(mode, (255, 255, 255)), scale)
+    _text(img, banner, (6, int(22 * scale * 1.6)), mode_bgr(mode), scale)
     if any(p.depth not in ("measured", "none") for p in result.people):
         _text(img, "distance estimated (no depth)", (6, h - 10), (0, 200, 255), scale * 0.8)
     return img

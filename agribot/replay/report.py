@@ -17,12 +17,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import MODE_NAMES, mode_colours
 from agribot.mission import Mission
 from agribot.output import write_figure, write_json, write_jsonl
 from agribot.replay.runner import STAGES, ReplayLog
 
-MODES = [m.value for m in Mode]
+MODES = MODE_NAMES  # every registered mode (a live view of the vocabulary)
 
 
 def check_modes(mission: Mission, log: ReplayLog) -> list[dict[str, Any]]:
@@ -90,12 +90,12 @@ def render(log: ReplayLog, path: Path, title: str) -> None:
     t = np.asarray(log.t)
     fig, (ax_m, ax_d, ax_v) = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True,
                                            gridspec_kw={"height_ratios": [1, 2, 2]})  # fmt: skip
-    cmap = plt.get_cmap("tab10")
+    colours = mode_colours()  # each mode's registered colour, as in the simulator's report
     ends = np.append(t[1:], t[-1] + (t[-1] - t[-2] if len(t) > 1 else 0.1))
-    for k, mode in enumerate(MODES):
+    for mode in MODES:
         spans = [(a, b - a) for a, b, m in zip(t, ends, log.mode, strict=True) if m == mode]
         if spans:
-            ax_m.broken_barh(spans, (0, 1), color=cmap(k), label=mode)
+            ax_m.broken_barh(spans, (0, 1), color=colours[mode], label=mode)
     ax_m.set_yticks([])
     ax_m.legend(loc="upper right", ncol=4, fontsize=8)
     ax_m.set_title(title)

@@ -11,14 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from agribot.core.vocabulary import NEAR_ACTIVITIES
+from agribot.core.vocabulary import NEAR_ACTIVITIES, mode_colours
 from agribot.output import write_figure
 from agribot.report.recorder import Recorder
-
-MODE_COLOURS = {
-    "idle": "#9e9e9e", "locked": "#5c6bc0", "follow": "#43a047", "pause": "#fdd835",
-    "navigate": "#1e88e5", "return": "#8e24aa", "emergency_stop": "#e53935",
-}  # fmt: skip
 
 
 def _box_corners(b) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -40,6 +35,7 @@ def _mode_spans(t: np.ndarray, modes: list[str]) -> list[tuple[float, float, str
 def render_report(rec: Recorder, path: Path) -> None:
     """Draw the three-panel report of a finished run into ``path`` (PNG)."""
     s, m = rec.series, rec.mission
+    colours = mode_colours()  # every registered mode's colour (ModeSpec.colour)
     fig = plt.figure(figsize=(13, 9), constrained_layout=True)
     grid = fig.add_gridspec(3, 2, width_ratios=[1.1, 1])
     ax_map = fig.add_subplot(grid[:, 0])
@@ -62,12 +58,12 @@ def render_report(rec: Recorder, path: Path) -> None:
             ax_map.annotate(wid, arr[0], textcoords="offset points", xytext=(4, 4), color="#6d4c41")
             ax_map.plot(*arr[0], "o", color="#6d4c41", ms=4)
     for k, (_, mode, plan) in enumerate(getattr(rec, "plans", [])):  # planned paths, dashed
-        ax_map.plot(plan[:, 0], plan[:, 1], "--o", color=MODE_COLOURS.get(mode, "k"), lw=1.2, ms=2.5,
+        ax_map.plot(plan[:, 0], plan[:, 1], "--o", color=colours.get(mode, "k"), lw=1.2, ms=2.5,
                     alpha=0.9, label="planned path" if k == 0 else None)  # fmt: skip
     for a, b_, mode in _mode_spans(s.t, s.mode):
         sel = (s.t >= a) & (s.t <= b_)
-        ax_map.plot(s.x[sel], s.y[sel], "-", color=MODE_COLOURS.get(mode, "k"), lw=2.5)
-    for mode, colour in MODE_COLOURS.items():
+        ax_map.plot(s.x[sel], s.y[sel], "-", color=colours.get(mode, "k"), lw=2.5)
+    for mode, colour in colours.items():
         if mode in s.mode:
             ax_map.plot([], [], color=colour, lw=3, label=mode)
     ax_map.plot(s.x[0], s.y[0], "ks", ms=6)
@@ -88,7 +84,7 @@ def render_report(rec: Recorder, path: Path) -> None:
     ax_d.plot(s.t, s.distance, color="#1565c0", label="robot-worker distance")
     ax_d.plot(s.t, s.d_goal, "--", color="#e65100", label="distance goal (Eq 15)")
     for a, b_, mode in _mode_spans(s.t, s.mode):
-        ax_d.axvspan(a, b_, ymin=0.0, ymax=0.03, color=MODE_COLOURS.get(mode, "k"))
+        ax_d.axvspan(a, b_, ymin=0.0, ymax=0.03, color=colours.get(mode, "k"))
     ax_d.set_ylabel("distance [m]")
     ax_d.set_title("following distance vs goal (cf. seed 000 Fig. 8); bottom strip: mode")
     ax_d.legend(loc="upper right", fontsize=8)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agribot.core.vocabulary import following_modes
 from agribot.report.recorder import Recorder
 from models.activity.metrics import (
     harvest_following_failure_rate,
@@ -47,7 +48,8 @@ def table_iv_counts(rec: Recorder) -> dict[str, dict[str, float]]:
     following failures, events, missed events and late events.
     """
     s = rec.series
-    follow = np.array([m == "follow" for m in s.mode]) & np.array([bool(w) for w in s.locked_worker])
+    following = following_modes()
+    follow = np.array([m in following for m in s.mode]) & np.array([bool(w) for w in s.locked_worker])
     t = s.t[follow]
     true = [a for a, f in zip(s.activity_true, follow, strict=True) if f]
     seen = [a for a, f in zip(s.activity_seen, follow, strict=True) if f]

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from agribot.core.vocabulary import NEAR_ACTIVITIES
+from agribot.core.vocabulary import NEAR_ACTIVITIES, following_modes
 from agribot.report.recorder import Recorder
 
 RECOGNITION_BUDGET = 1.0  # [s] after a change of true activity before the goal is judged
@@ -84,7 +84,7 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
     """Near/far goal shares, moving away from a still worker, and the stand-off errors."""
     s, m = rec.series, rec.mission
     t, act = s.t, np.asarray(s.activity_true)
-    follow = (np.asarray(s.mode) == "follow") & np.isfinite(s.d_goal)
+    follow = np.isin(np.asarray(s.mode), list(following_modes())) & np.isfinite(s.d_goal)
     near_d = m.following.near_offset + m.robot.length / 2.0
     far_d = m.following.far_offset + m.robot.length / 2.0
     is_near_goal = follow & (s.d_goal < (near_d + far_d) / 2.0)
@@ -116,7 +116,7 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
 def ride_figures(rec: Recorder) -> dict[str, Any]:
     """How smooth the ride is in follow mode: acceleration reversals, jerk, speed steps."""
     s, m = rec.series, rec.mission
-    follow = np.asarray(s.mode) == "follow"
+    follow = np.isin(np.asarray(s.mode), list(following_modes()))
     speed = worker_speed(rec)
     still = np.nan_to_num(speed, nan=np.inf) < STILL
     reversing_still = int((follow & still & (s.v < -REVERSING)).sum())

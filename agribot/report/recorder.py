@@ -21,8 +21,8 @@ import numpy as np
 from agribot.control.safety import SafeCommand, outline_distance
 from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
-from agribot.core.vocabulary import Mode
-from agribot.mission import COMMANDS, Mission
+from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
+from agribot.mission import Mission
 from agribot.perception.tracking import PersonTracker
 from agribot.sim.simulator import Simulator
 
@@ -101,7 +101,7 @@ class Recorder:
         self.count_identity_switches(t, tracker, locked)
         self.count_locked_splits(t, tracker, locked, decisions)
         followed = ""
-        if mode is Mode.FOLLOW and locked is not None and locked in tracker.tracks:
+        if mode_spec(mode).follows_locked_worker and locked is not None and locked in tracker.tracks:
             lp = tracker.tracks[locked].last_person
             followed = m.workers[lp].id if lp >= 0 else ""
         s.followed.append(followed)
@@ -141,17 +141,18 @@ class Recorder:
         commands obeyed from anyone but the lock owner (the emergency stop is anyone's to give)."""
         self.obeyed_from_others_now = 0
         for d in decisions:
-            if d.command not in COMMANDS:  # release, reacquire, reset, arrived: no gesture behind them
+            if not is_command(d.command):  # release, reacquire, reset, arrived: no gesture behind them
                 continue
+            giver = command_spec(d.command).given_by
             performer = self._performer(tracker, d.track_id)
             if d.accepted and performer in self._gesture:
                 label, onset = self._gesture[performer]
                 if label == d.gesture:
                     self.command_latencies.append(round(t - onset, 6))
                     self.latency_by_command.setdefault(d.command, []).append(round(t - onset, 6))
-            if d.accepted and d.command == "lock":
+            if d.accepted and giver == "whoever_waves":  # lock: she owns the lock now
                 self._lock_owner = performer
-            elif d.accepted and d.command != "emergency_stop" and performer != self._lock_owner:
+            elif d.accepted and giver != "anyone" and performer != self._lock_owner:
                 self.accepted_from_others += 1
                 self.obeyed_from_others_now += 1
 

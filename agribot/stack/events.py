@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from agribot.core.contracts import Decision, Goal
-from agribot.core.vocabulary import COMMANDS, Mode
+from agribot.core.vocabulary import Mode, is_command
 
 #: track id -> the person behind it ("" unknown); the simulator's ground truth
 NameOf = Callable[[int | None], str]
@@ -56,7 +56,7 @@ class EventLog:
                 self._who(rec, d.track_id)
                 rec["why"] = d.reason
                 out.append(rec)
-            elif d.command in COMMANDS:
+            elif is_command(d.command):  # a registered command (not a robot event: arrived, reset)
                 rec = {"t": t, "type": "command_accepted" if d.accepted else "command_ignored", "track": d.track_id}
                 self._who(rec, d.track_id)
                 rec.update(gesture=d.gesture, command=d.command, why=d.reason)

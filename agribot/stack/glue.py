@@ -17,7 +17,7 @@ from agribot.control.safety import PersonGap
 from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Person
 from agribot.core.frames import heading_aligned  # noqa: F401 -- re-exported (the stack's gesture input)
-from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
+from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode, mode_spec
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.geometry import following_point
 from agribot.perception.identity import IdentityGuard
@@ -90,7 +90,7 @@ def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: M
                 activity: str | None) -> list[PersonGap]:  # fmt: skip
     """Everyone the safety governor keeps clear of; the followed worker is marked (and, while she
     loads a crate, allowed the loading approach of seed 000 Eq 15)."""
-    following = mode is Mode.FOLLOW
+    following = mode_spec(mode).gaps == "following"  # the mode's safety gaps (ModeSpec.gaps)
     near = following and activity in NEAR_ACTIVITIES
     gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
                       followed=following and p.track_id == locked) for p in people]  # fmt: skip

@@ -21,7 +21,7 @@ from agribot.control.smoother import VelocitySmoother
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
 from agribot.core.geodesy import LocalFrame
 from agribot.core.sensing import CameraImage, Detection, Intrinsics, SensorFrame
-from agribot.core.vocabulary import Mode
+from agribot.core.vocabulary import Mode, mode_spec
 from agribot.core.world import Occluders, boxes_from_world
 from agribot.navigation.gnss import gnss_model
 from agribot.navigation.localisation import Localiser, PoseEstimate
@@ -411,7 +411,7 @@ class RobotStack:
         locked = reader.locked_id
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
-        lost = mode is Mode.FOLLOW and not self.tracker.target_ok(locked, t)
+        lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
                                     estop=mode is Mode.ESTOP, follow_target_lost=lost,
                                     obstacles=frame.obstacles)  # fmt: skip
