@@ -10,12 +10,13 @@ import pytest
 import torch
 
 from agribot.core.body import BodyDims
-from agribot.gestures import GESTURES, GestureSpec, GestureStyle, register_gesture
+from agribot.gestures import GestureStyle
 from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+from agribot.testing import ToyVocabulary
 from models.gesture.extend import extend, hidden_features
 from models.gesture.lstm import load_model
 
-TOY = "zz_test_extend_hands_on_head"  # a name no user would pick
+TOY = "toy_test_extend_hands_on_head"  # toy_: a name no user's gesture takes
 
 
 def _hands_on_head(t: float, style: GestureStyle, d: BodyDims):  # type: ignore[no-untyped-def]
@@ -25,10 +26,9 @@ def _hands_on_head(t: float, style: GestureStyle, d: BodyDims):  # type: ignore[
 
 
 @pytest.fixture
-def toy() -> Iterator[str]:
-    register_gesture(GestureSpec(TOY, "pause", _hands_on_head, "test only: both hands on the head"))
-    yield TOY
-    GESTURES.pop(TOY, None)  # only what this test added
+def toy(toy_vocabulary: ToyVocabulary) -> Iterator[str]:
+    toy_vocabulary.gesture(TOY, "pause", _hands_on_head, "test only: both hands on the head")
+    yield TOY  # the fixture removes only what this test added
 
 
 def test_extension_adds_a_row_and_leaves_every_base_logit_unchanged(toy: str) -> None:
@@ -48,16 +48,13 @@ def test_extension_adds_a_row_and_leaves_every_base_logit_unchanged(toy: str) ->
     assert np.allclose(hidden_features(model, feats), hidden_features(base, feats))
 
 
-def test_extension_refuses_a_class_it_already_has_or_does_not_know() -> None:
+def test_extension_refuses_a_class_it_already_has_or_does_not_know(toy_vocabulary: ToyVocabulary) -> None:
     base = load_model(DEFAULT_WEIGHTS)
-    still = "zz_test_extend_motionless"
-    register_gesture(GestureSpec(still, None, None, "test only: no motion"))
+    still = "toy_test_extend_motionless"
+    toy_vocabulary.gesture(still, None, None, "test only: no motion")
     with pytest.raises(ValueError, match="already"):
         extend(base, [base.classes[0]], clips=1)
     with pytest.raises(ValueError, match="unknown gesture"):
-        extend(base, ["no_such_gesture_zz"], clips=1)
-    try:
-        with pytest.raises(ValueError, match="no synthesised motion"):
-            extend(base, [still], clips=1)
-    finally:
-        GESTURES.pop(still, None)
+        extend(base, ["toy_test_no_such_gesture"], clips=1)
+    with pytest.raises(ValueError, match="no synthesised motion"):
+        extend(base, [still], clips=1)

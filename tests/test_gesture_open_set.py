@@ -90,14 +90,16 @@ def test_estimates_expose_the_windows_class_probabilities() -> None:
 
 
 def test_a_library_movement_registered_as_a_command_is_no_longer_a_negative() -> None:
-    from agribot.gestures import GestureSpec, register_gesture
+    from agribot.gestures import GestureSpec, register_gesture, unregister_gesture
     from agribot.sim.nocommand import NON_COMMAND_MOTIONS
 
-    name = "right_hand_raise"
-    assert name not in GESTURES
-    register_gesture(GestureSpec(name, "unlock", NON_COMMAND_MOTIONS[name].motion, "test: a command now"))
+    name = "right_hand_raise"  # a library movement's own name: that is the point of the test
+    added = name not in GESTURES  # a user may have made it a gesture already: then it is not ours to remove
+    if added:
+        register_gesture(GestureSpec(name, "unlock", NON_COMMAND_MOTIONS[name].motion, "test: a command now"))
     try:
         rng = np.random.default_rng(0)
         assert all(sample_non_command(rng).name != name for _ in range(500))
     finally:
-        del GESTURES[name]  # only what this test added
+        if added:
+            unregister_gesture(name)  # only what this test added

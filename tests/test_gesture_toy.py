@@ -1,5 +1,7 @@
-"""The documented path for a new gesture (docs/adding_a_gesture.md), walked end to end:
-registry entry -> synthesis -> tiny retrain -> streaming recognition -> mission mapping."""
+"""The documented path for a new gesture (docs/adding_a_gesture.md, which tests/test_docs.py also
+runs as written), walked end to end in this process: registry entry -> synthesis -> tiny
+retrain -> streaming recognition -> mission mapping. The toy's name starts with ``toy_``, so it
+never meets a gesture a user registered, and only what this test added is removed."""
 
 from __future__ import annotations
 
@@ -11,14 +13,15 @@ import pytest
 import torch
 
 from agribot.core.body import BodyDims
-from agribot.gestures import GESTURES, GestureSpec, GestureStyle, default_command_map, register_gesture
+from agribot.gestures import GestureSpec, GestureStyle, default_command_map
 from agribot.mission import Camera, Perception, parse_mission
 from agribot.recognisers.gesture import NeuralGestureRecogniser
+from agribot.testing import ToyVocabulary
 from models.gesture.lstm import save_model
 from models.gesture.synth import build_windows, make_clip, sample_subject
 from models.gesture.train import TrainConfig, fit
 
-TOY = "both_hands_raise"
+TOY = "toy_test_both_hands_raise"
 VIEW = Camera(pitch_deg=0.0, height=1.5)  # raised hands stay in the picture
 
 
@@ -31,10 +34,9 @@ def _both_hands_up(t: float, style: GestureStyle, d: BodyDims):  # type: ignore[
 
 
 @pytest.fixture
-def toy_gesture() -> Iterator[GestureSpec]:
-    spec = register_gesture(GestureSpec(TOY, "pause", _both_hands_up, "both hands raised and held"))
-    yield spec
-    del GESTURES[TOY]  # the vocabulary is global: leave it as we found it
+def toy_gesture(toy_vocabulary: ToyVocabulary) -> Iterator[GestureSpec]:
+    yield toy_vocabulary.gesture(TOY, "pause", _both_hands_up, "both hands raised and held")
+    # the fixture removes the toy (and nothing else): the vocabulary is global
 
 
 def test_a_new_gesture_goes_from_registry_to_estimate_and_command(toy_gesture: GestureSpec,
