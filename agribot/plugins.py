@@ -1,9 +1,9 @@
 """Plugins: Python files or modules that register vocabulary (modes, commands, gestures, their
 behaviours) before a mission is validated.
 
-A mission names them under ``plugins:`` (README "Adding a command"); each is imported once per
-process, so a mission loaded a thousand times (sweeps, fuzzing) registers its plugin once and
-two missions naming the same file share it. A ``.py`` entry is a file, relative to the mission
+A mission names them under ``plugins:`` (README "Adding a command or a mode"); each is imported
+once per process, so a mission loaded a thousand times (sweeps, fuzzing) registers its plugin
+once and two missions naming the same file share it. A ``.py`` entry is a file, relative to the mission
 file's folder unless absolute; any other entry is an importable module name.
 """
 

@@ -147,7 +147,7 @@ def _command(s: ArbiterState, snap: Snapshot, cmd: CommandEvent,
         return s, False, f"{cmd.command} has no effect in {s.mode.value}"
     if new is Mode.NAVIGATE and s.nav_start is None:
         s = replace(s, nav_start=(snap.pose[0], snap.pose[1]))
-    if new is Mode.IDLE:
+    if not new.spec.holds_lock and not new.spec.latched:  # idle: the worker let the robot go
         s = replace(s, locked=None, vacated_at=None)
     return replace(s, mode=new), True, f"{cmd.gesture} from the locked worker"
 

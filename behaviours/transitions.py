@@ -17,8 +17,8 @@ the person who waved).
 ``release`` of a lock whose worker was lost or no longer looks like her (a mode missing
 from the ``release`` rows falls back to idle). :data:`LATCHED` modes ignore every command.
 
-:func:`behaviours.arbitration.arbitrate` applies the tables (README "Adding a command",
-"Adding a mode").
+:func:`behaviours.arbitration.arbitrate` applies the tables (README "Adding a command or a
+mode").
 """
 
 from __future__ import annotations

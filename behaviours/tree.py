@@ -9,14 +9,15 @@ holds. The guards are mutually exclusive -- py_trees' ``either_or`` idiom, writt
 nothing: pre-emption is the arbiter's. When the arbiter changes the mode, the action of the
 mode left is terminated on that same tick (its guard fails and stops it, or the selector
 stops it when an earlier child runs) and the new mode's action starts at once; an action
-that was not running is initialised afresh. Modes without an action halt (``HaltIdle``).
+that was not running is initialised afresh. Idle has no action of its own: the selector's last
+child halts (``HaltIdle``).
 
 Each mode's action is registered by mode name (:func:`register_mode_behaviour`, or the
 :func:`mode_behaviour` decorator), as Nav2 registers its BT plugins by name;
 :func:`create_root` builds one guarded action per registered mode and refuses a vocabulary
 with a mode that has no behaviour (:func:`agribot.core.vocabulary.validate_vocabulary`),
 naming it. Adding a mode: its :class:`~agribot.core.vocabulary.ModeSpec`, the command that
-enters it and one behaviour here (README "Adding a mode").
+enters it and one behaviour here (README "Adding a command or a mode", docs/adding_a_command.md).
 """
 
 from __future__ import annotations

@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -37,6 +39,17 @@ def test_adding_a_command_runs_and_the_robot_obeys_the_new_command(tmp_path: Pat
     figures = json.loads((tmp_path / "runs" / "toy_stay" / "metrics.json").read_text())
     assert all(e["passed"] for e in figures["expectations"]), figures["expectations"]
     assert "-^- toy_stay" in tree.output and "HaltStay" in tree.output
+
+
+def test_the_readme_testing_example_passes_as_written(tmp_path: Path) -> None:
+    readme = (REPO / "README.md").read_text()
+    section = readme.split("\n## Testing your modes\n", 1)[1].split("\n## ", 1)[0]
+    example = section.split("```python\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "conftest.py").write_text('pytest_plugins = ["agribot.testing.pytest_plugin"]\n')
+    (tmp_path / "test_readme_example.py").write_text(example)
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "test_readme_example.py"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == 0 and "1 passed" in proc.stdout, proc.stdout + proc.stderr
 
 
 @pytest.mark.slow

@@ -1,7 +1,7 @@
 """The robot's vocabulary: its modes, the commands a gesture may give, the activity labels.
 
 Modes and commands are declared once, here, each with every property its consumers read
-(README "Adding a command", "Adding a mode"); nothing else names them:
+(README "Adding a command or a mode"); nothing else names them:
 
 - :class:`ModeSpec` (:func:`register_mode`): the report colour, whether the robot follows the
   locked worker in it (the lost-target check, the recorder's and the figures' following), its
@@ -180,7 +180,8 @@ class ModeSpec:
     worker in it: the stack's lost-target stop and the monitor's ``lost_target_moving``, the
     recorder's who-was-followed series, the "Following in the loop" figures); ``gaps`` (the
     safety governor's rules for the locked worker, see :data:`Gaps`); ``holds_lock`` (a worker's
-    lock holds in it and she commands it: every command's :data:`ANY_LOCKED` row applies).
+    lock holds in it and she commands it: every command's :data:`ANY_LOCKED` row applies; her
+    command into a mode that holds no lock and is not latched releases her lock, as ``unlock``).
 
     Optional: ``latched`` (no command leaves it, only an event: the emergency stop);
     ``events`` (the robot's own event, one of :data:`EVENT_NAMES`, -> the mode it leads to, or

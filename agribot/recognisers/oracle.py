@@ -5,7 +5,9 @@ with a wrong one: by the mission's confusion matrix (``confusion[true][wrong] = 
 with probability ``flicker`` by a uniformly chosen other label. It is for fast sweeps and
 for missions that exercise the tree rather than the networks.
 
-:class:`ScriptedRecogniser` replays a fixed schedule for unit tests.
+:class:`ScriptedRecogniser` replays a fixed schedule of spans keyed by *track id* (low level);
+tests that name workers instead use the testing kit's scripts (:mod:`agribot.testing`, README
+"Testing your modes"), which ask who is behind a track.
 """
 
 from __future__ import annotations

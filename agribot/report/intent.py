@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from agribot.core.vocabulary import NEAR_ACTIVITIES, following_modes
+from agribot.core.vocabulary import NEAR_ACTIVITIES, command_spec, following_modes, mode_spec
 from agribot.report.recorder import Recorder
 
 RECOGNITION_BUDGET = 1.0  # [s] after a change of true activity before the goal is judged
@@ -162,8 +162,9 @@ def gesture_figures(rec: Recorder) -> dict[str, Any]:
             continue
         i = at(onset)
         locked, mode = s.locked_worker[i], s.mode[i]
-        meant = mode != "emergency_stop" and (
-            command == "emergency_stop" or locked == worker or (command == "lock" and locked == ""))
+        giver = command_spec(command).given_by  # who may give it (the registry's word)
+        meant = not mode_spec(mode).latched and (
+            giver == "anyone" or locked == worker or (giver == "whoever_waves" and locked == ""))
         window = [k for k, e in enumerate(accepted)
                   if e["worker"] == worker and onset - 0.05 <= e["t"] <= onset + OBEY_WINDOW]
         explained.update(window)
