@@ -296,12 +296,18 @@ class RobotStack:
                 obs.append(ob)
                 view_of.append(view)
         self._clock.lap("geometry")
-        for tid in self.tracker.update(t, obs, self._in_view(pose), pose):
+        locked = self.locked  # the lock owner's track is kept for her return (no split)
+        for tid in self.tracker.update(t, obs, self._in_view(pose), pose, keep=() if locked is None else (locked,)):
             self.gesture.forget(tid)
             self.activity.forget(tid)
             self.gate.forget(tid)
             self.identity.forget(tid)
             self._labels.pop(tid, None)
+        for kid, _ in self.tracker.rejoined:  # her new detections continue her old track: fresh windows
+            self.gesture.forget(kid)
+            self.activity.forget(kid)
+            self.gate.forget(kid)
+            self._labels.pop(kid, None)
         # The tracker keeps the matched observation's skeleton object: that names each view's track.
         by_skeleton = {id(tr.skeleton): tr.id for tr in self.tracker.tracks.values() if tr.last_seen == t}
         for ob, view in zip(obs, view_of, strict=True):
@@ -407,10 +413,10 @@ class RobotStack:
         clock.lap("tree")
 
         v, w = drive(goal, self.follow, self.path, pose, dt, [(p.x, p.y) for p in people])
-        v, w = self.smoother.smooth(v, w, dt)
         locked = reader.locked_id
-        follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
+        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(v, gaps))
+        follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
                                     estop=mode is Mode.ESTOP, follow_target_lost=lost,
