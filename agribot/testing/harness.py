@@ -94,6 +94,7 @@ class TreeHarness:
         self.tick_s = tick
         self.t = 0.0
         self._workers: dict[str, _Worker] = {}
+        workers = [workers] if isinstance(workers, str) else workers  # one name, not its letters
         places = dict(workers) if isinstance(workers, Mapping) else {}
         for name in [*workers, *(w for w in self.script.workers if w not in workers)]:
             self.add_worker(name, *places.get(name, DEFAULT_PLACES[len(self._workers) % len(DEFAULT_PLACES)]))
