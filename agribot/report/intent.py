@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from agribot.core.vocabulary import NEAR_ACTIVITIES
+from agribot.core.vocabulary import NEAR_ACTIVITIES, command_spec, following_modes, mode_spec
 from agribot.report.recorder import Recorder
 
 RECOGNITION_BUDGET = 1.0  # [s] after a change of true activity before the goal is judged
@@ -85,7 +85,7 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
     """Near/far goal shares, moving away from a still worker, and the stand-off errors."""
     s, m = rec.series, rec.mission
     t, act = s.t, np.asarray(s.activity_true)
-    follow = (np.asarray(s.mode) == "follow") & np.isfinite(s.d_goal)
+    follow = np.isin(np.asarray(s.mode), list(following_modes())) & np.isfinite(s.d_goal)
     near_d = m.following.near_offset + m.robot.length / 2.0
     far_d = m.following.far_offset + m.robot.length / 2.0
     is_near_goal = follow & (s.d_goal < (near_d + far_d) / 2.0)
@@ -117,7 +117,7 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
 def ride_figures(rec: Recorder) -> dict[str, Any]:
     """How smooth the ride is in follow mode: acceleration reversals, jerk, speed steps."""
     s, m = rec.series, rec.mission
-    follow = np.asarray(s.mode) == "follow"
+    follow = np.isin(np.asarray(s.mode), list(following_modes()))
     speed = worker_speed(rec)
     still = np.nan_to_num(speed, nan=np.inf) < STILL
     reversing_still = int((follow & still & (s.v < -REVERSING)).sum())
@@ -163,10 +163,12 @@ def gesture_figures(rec: Recorder) -> dict[str, Any]:
             continue
         i = at(onset)
         locked, mode = s.locked_worker[i], s.mode[i]
-        # A lock is meant while nobody is locked (from the locked worker herself it changes nothing);
-        # any other command from the locked worker; anyone's emergency stop.
-        meant = mode != "emergency_stop" and (
-            command == "emergency_stop" or (locked == "" if command == "lock" else locked == worker))
+        # Who may give it (the registry's word): anyone's (emergency stop) is always meant; a
+        # whoever-waves command (lock) only while nobody is locked (from the locked worker herself
+        # it changes nothing); any other only from the locked worker.
+        giver = command_spec(command).given_by
+        meant = not mode_spec(mode).latched and (
+            giver == "anyone" or (locked == "" if giver == "whoever_waves" else locked == worker))
         window = [k for k, e in enumerate(accepted)
                   if e["worker"] == worker and onset - 0.05 <= e["t"] <= onset + OBEY_WINDOW]
         explained.update(window)
