@@ -194,3 +194,19 @@ def test_intent_figures_by_hand() -> None:
     ride = ride_figures(rec)
     assert ride["accel_reversals_per_s"] == pytest.approx(0.0)  # one deceleration step only
     assert ride["max_accel"] == pytest.approx(3.0)
+
+
+def test_receding_allowance_rises_at_once_and_falls_at_the_deceleration_limit() -> None:
+    """The near cap's allowance for the followed worker's own speed: she walks on at 0.7 m/s, then
+    stops dead; the allowance comes down at 0.8 m/s² (the robot can follow that), never below her
+    speed now, and is gone when nobody is followed or her speed is not a number."""
+    from agribot.stack.glue import RecedingAllowance
+
+    a = RecedingAllowance(decel=0.8)
+    assert a.update(0.7, 0.1) == pytest.approx(0.7)
+    assert a.update(0.0, 0.1) == pytest.approx(0.62)
+    assert a.update(-0.3, 0.1) == pytest.approx(0.54)  # walking towards the robot allows nothing more
+    assert a.update(0.6, 0.1) == pytest.approx(0.6)
+    assert a.update(None, 0.1) == 0.0
+    a.update(0.5, 0.1)
+    assert a.update(math.nan, 0.1) == 0.0

@@ -94,7 +94,8 @@ class VelocitySmoother:
 
         ``ceiling`` [m/s]: the most |v| the governor will let through now
         (:meth:`agribot.control.safety.SafetyGovernor.speed_limit`); the wanted speed is cut to it
-        *before* smoothing, so a cap that moves with noisy perceived gaps is smoothed too."""
+        *before* smoothing, so a cap that moves with noisy perceived gaps is smoothed too, and the
+        smoothed speed never exceeds it (the governor then has nothing to cut)."""
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
         r, c = self.robot, self.cfg
@@ -105,6 +106,9 @@ class VelocitySmoother:
         target = self._target(v, dt)
         decel = c.max_decel if c.max_decel is not None else r.max_accel
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
+        if math.isfinite(ceiling) and abs(sv) > ceiling:  # the filter lags a falling ceiling: follow it
+            sv = math.copysign(max(ceiling, 0.0), sv)
+            self.a = (sv - self.v) / dt
         sw, self.alpha = _step(w, self.w, self.alpha, r.max_yaw_accel, r.max_yaw_accel, c.max_yaw_jerk, dt)
         self._proposed = (sv, sw)
         return sv, sw

@@ -8,6 +8,7 @@ clear of, and the tree's goal to a (v, ω) command.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -87,17 +88,44 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
 
 
 def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: Mode, locked: int | None,
-                activity: str | None) -> list[PersonGap]:  # fmt: skip
+                activity: str | None, receding: float | None = None) -> list[PersonGap]:  # fmt: skip
     """Everyone the safety governor keeps clear of; the followed worker is marked (and, while she
-    loads a crate, allowed the loading approach of seed 000 Eq 15)."""
+    loads a crate, allowed the loading approach of seed 000 Eq 15). ``receding`` [m/s]: her speed
+    away from the robot the near-people cap allows for (default: her track's Kalman radial speed;
+    the stack passes :class:`RecedingAllowance`'s)."""
     following = mode_spec(mode).gaps == "following"  # the mode's safety gaps (ModeSpec.gaps)
     near = following and activity in NEAR_ACTIVITIES
+
+    def away(p: Person) -> float:
+        if not (following and p.track_id == locked):
+            return 0.0
+        return p.radial_speed if receding is None else receding
+
     gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                      followed=following and p.track_id == locked,
-                      receding=p.radial_speed if following and p.track_id == locked else 0.0)
+                      followed=following and p.track_id == locked, receding=away(p))
             for p in people]  # fmt: skip
     gaps += [PersonGap(x, y) for x, y in nearby]
     return gaps
+
+
+@dataclass
+class RecedingAllowance:
+    """The followed worker's speed away from the robot [m/s] that the near-people cap allows for
+    (:func:`agribot.control.safety.near_speed_for`): her Kalman radial speed when it rises, but
+    falling no faster than ``decel`` [m/s²] when she slows or stops -- so the cap comes down at a
+    rate the robot can drive (no one-tick cut from 1.2 to 0.5 m/s as she stops; the governor's
+    braking envelope still keeps ``min_gap`` whatever this says). Zero when nobody is followed."""
+
+    decel: float
+    value: float = 0.0
+
+    def update(self, radial: float | None, dt: float) -> float:
+        if radial is None or not math.isfinite(radial):
+            self.value = 0.0
+            return 0.0
+        radial = max(radial, 0.0)
+        self.value = radial if radial >= self.value else max(radial, self.value - self.decel * max(dt, 0.0))
+        return self.value
 
 
 def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEstimate, dt: float,

@@ -36,6 +36,7 @@ from agribot.recognisers.base import Estimate, Recogniser, RecogniserContext, bu
 from agribot.stack.config import StackConfig
 from agribot.stack.events import EventLog, NameOf
 from agribot.stack.glue import (
+    RecedingAllowance,
     drive,
     follow_lock_owner,
     heading_aligned,
@@ -188,6 +189,7 @@ class RobotStack:
         self.path = PathTracker(c.navigation, c.robot.max_yaw_rate, c.safety, c.robot.length, c.robot.width,
                                 self.planner.clearance)  # fmt: skip
         self.smoother = VelocitySmoother(c.smoothing, c.robot)
+        self._receding = RecedingAllowance(c.robot.max_accel)  # the followed worker's, for the near cap
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
         local = LocalFrame(c.world.origin.lat, c.world.origin.lon)
@@ -414,7 +416,9 @@ class RobotStack:
 
         v, w = drive(goal, self.follow, self.path, pose, dt, [(p.x, p.y) for p in people])
         locked = reader.locked_id
-        gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity)
+        followed = next((p for p in people if p.track_id == locked), None)
+        receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
+        gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
         v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(v, gaps))
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
