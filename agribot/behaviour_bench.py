@@ -63,8 +63,9 @@ TUNE_SEEDS = (0, 10_000)  # [first, end) of the tuning split
 EVAL_FIRST = 100_000  # first evaluation seed
 #: The seeds every choice in the families (timings, distances, the camera rule) was made on.
 TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0-59) and eval seeds 100000-100239 "
-            "(after their first run, three of them were looked into); eval seeds 102000-102059 and 103000-103209 "
-            "were reported on, and after that 103125 and 103149 were looked into; eval seeds from 104000 were "
+            "(after their first run, three of them were looked into); eval seeds 102000-102059, 103000-103209 and "
+            "104000-104209 were reported on (after that 103125 and 103149 were looked into, and 104000-104209's "
+            "count of steps beyond the acceleration limit led to one more fix); eval seeds from 105000 were "
             "never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
