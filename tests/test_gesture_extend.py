@@ -58,3 +58,19 @@ def test_extension_refuses_a_class_it_already_has_or_does_not_know(toy_vocabular
         extend(base, ["toy_test_no_such_gesture"], clips=1)
     with pytest.raises(ValueError, match="no synthesised motion"):
         extend(base, [still], clips=1)
+
+
+def test_bias_calibration_lowers_the_new_row_until_it_wins_at_most_the_share_of_other_windows() -> None:
+    """By hand: 100 windows of old classes, the new row leads the best old logit by 0..0.99 on
+    them (and by more on its own windows); with share 0.05 the bias comes down by the 95th
+    percentile of those leads, so the new class wins at most 5 % of the other windows."""
+    from models.gesture.extend import _calibrate_bias
+
+    lead = np.linspace(0.0, 0.99, 100)
+    old = torch.zeros((110, 2))
+    new = torch.from_numpy(np.r_[lead, np.full(10, 3.0)].astype(np.float32))[:, None]
+    y = torch.from_numpy(np.r_[np.zeros(100, int), np.full(10, 2)])
+    shift = _calibrate_bias(old, new, y, n_old=2, share=0.05)
+    assert shift[0] == pytest.approx(np.quantile(lead, 0.95), abs=1e-6)
+    assert int(((new[:100, 0] - float(shift[0])) > 0).sum()) <= 5
+    assert _calibrate_bias(old, new - 5.0, y, n_old=2, share=0.05)[0] == 0.0  # never raised

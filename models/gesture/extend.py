@@ -11,8 +11,10 @@ hidden layer's ReLU features) is fitted, by full-batch Adam on
 - a replay set of every existing class (``replay_clips`` clips each, plus idle streams), so
   the new row learns to stay low where the old classes live,
 
-class-balanced cross-entropy over all classes with the old rows frozen. The streaming
-calibration of the base weights (hysteresis, margin) is kept. The old classes can only lose
+class-balanced cross-entropy over all classes with the old rows frozen; then each new row's
+bias is lowered until it wins at most ``FALSE_WIN_SHARE`` of the other classes' training
+windows (so the new class does not add false commands). The streaming calibration of the base
+weights (hysteresis, margin) is kept. The old classes can only lose
 a window where the new class now wins it, which :func:`compare` measures: macro F1 over the
 old classes on held-out people, command detection and false commands per 10 min, base and
 extended side by side on the same clips and streams.
@@ -35,6 +37,13 @@ from models.gesture.synth import build_windows
 
 STEPS = 400  # full-batch Adam steps for the new rows
 LR = 0.05
+#: After fitting, each new row's bias is lowered until the new class wins at most this share of
+#: the training windows of the *other* classes (replayed commands, standing, walking and the
+#: non-command library): a new row that wins a sliver of everyday motion fires false commands all
+#: day. Measured with a toy hands-on-head gesture (README "Adding a gesture"): share 0.01 -> it
+#: never fires; 0.02 -> detection 0.45, false commands 1.25 -> 2.5 per 10 min; >= 0.05 (no
+#: lowering) -> 0.55 and 3.75.
+FALSE_WIN_SHARE = 0.02
 
 
 @dataclass(frozen=True)
@@ -62,7 +71,8 @@ def hidden_features(model: GestureModel, feats: np.ndarray, batch: int = 4096) -
 
 
 def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips: int = 150,
-           replay_clips: int = 40, subjects: int = 40, steps: int = STEPS) -> ExtendResult:  # fmt: skip
+           replay_clips: int = 40, subjects: int = 40, steps: int = STEPS,
+           false_win_share: float = FALSE_WIN_SHARE) -> ExtendResult:  # fmt: skip
     """``base`` with one output row more per class of ``new_classes`` (module docstring).
 
     Raises ``ValueError`` for a class that is unregistered, has no motion, or is already one
@@ -105,6 +115,10 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
         loss.backward()
         opt.step()
 
+    shifts = _calibrate_bias(ht @ w_old.T + b_old, ht @ w_new.detach().T + b_new.detach(), yt, len(base.classes),
+                             false_win_share)  # fmt: skip
+    with torch.no_grad():
+        b_new -= torch.from_numpy(shifts)
     net = copy.deepcopy(base.net)
     head = nn.Linear(w_old.shape[1], len(classes))
     with torch.no_grad():
@@ -115,10 +129,29 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
     meta = copy.deepcopy(base.meta)
     meta["extended"] = {"base_classes": list(base.classes), "new_classes": list(new), "seed": seed,
                         "clips_per_new_class": clips, "replay_clips_per_class": replay_clips, "steps": steps,
-                        "final_loss": round(float(loss.detach()), 4)}  # fmt: skip
+                        "final_loss": round(float(loss.detach()), 4), "false_win_share": false_win_share,
+                        "bias_shifts": [round(float(x), 4) for x in shifts]}  # fmt: skip
     model = GestureModel(net, classes, base.feature_set, base.mean, base.std, meta)
     windows = {c: int(n) for c, n in zip(classes, counts, strict=True)}
     return ExtendResult(model, windows, time.perf_counter() - t0)
+
+
+@torch.inference_mode()
+def _calibrate_bias(old: torch.Tensor, new: torch.Tensor, y: torch.Tensor, n_old: int,
+                    share: float = FALSE_WIN_SHARE) -> np.ndarray:  # fmt: skip
+    """How much to lower each new row's bias (N_new,) so that it wins at most ``share``
+    of the windows of every other class: ``old`` (N, C_old) and ``new`` (N, N_new) logits of the
+    training windows, ``y`` (N,) their labels. Never raises a bias."""
+    best = torch.cat([old, new], dim=1)
+    shifts = np.zeros(new.shape[1], np.float32)
+    for k in range(new.shape[1]):
+        others = y != n_old + k
+        if not bool(others.any()):
+            continue
+        rival = torch.cat([best[:, :n_old + k], best[:, n_old + k + 1:]], dim=1).max(dim=1).values
+        lead = (new[:, k] - rival)[others].numpy()
+        shifts[k] = max(float(np.quantile(lead, 1.0 - share)), 0.0) if share < 1.0 else 0.0
+    return shifts
 
 
 def compare(base_weights: str, extended_weights: str, seed: int = 0, clips: int = 20, minutes: float = 2.0,

@@ -175,6 +175,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="do not retrain: add these registered gestures to --base as new output rows "
                         "(models/gesture/extend.py, a few minutes), write --out and compare both side by side")
     p.add_argument("--base", type=Path, default=DEFAULT_WEIGHTS, help="weights to extend (default: the shipped)")
+    p.add_argument("--false-win-share", type=float, default=None, metavar="S",
+                   help="with --extend: lower each new row's bias until it wins at most this share of the other "
+                        "classes' training windows (default models.gesture.extend.FALSE_WIN_SHARE; 1: no lowering)")
     p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
                    help="import this first (a file or module that registers gestures); repeatable")
     p.add_argument("--quiet", action="store_true")
@@ -297,7 +300,8 @@ def _extend_main(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         con.print(f"agribot train gesture --extend: --out must differ from --base ({args.base})")
         return 2
     try:
-        result = extend(load_model(args.base), args.extend, seed=args.seed)
+        share = {} if args.false_win_share is None else {"false_win_share": args.false_win_share}
+        result = extend(load_model(args.base), args.extend, seed=args.seed, **share)
     except ValueError as exc:
         con.print(f"agribot train gesture --extend: {exc}")
         return 2
