@@ -19,7 +19,7 @@ from py_trees.common import Access, Status
 from agribot.config.robot import Authority, Following, Navigation, Safety
 from agribot.control.follow import follow_distance_goal
 from agribot.core import frames
-from agribot.core.contracts import Goal, Snapshot
+from agribot.core.contracts import Goal, Person, Snapshot
 from agribot.core.vocabulary import NEAR_ACTIVITIES, Mode
 from agribot.navigation.route import RouteConfig, RouteKeeper
 from behaviours import keys
@@ -155,10 +155,11 @@ class FollowTarget(py_trees.behaviour.Behaviour):
             self.near_held, self._release_since, self._last_harvest, self._harvest_since = False, None, -math.inf, None
             self._walking_since = None
 
-    def _evidence(self, snap: Snapshot) -> None:
+    def _evidence(self, snap: Snapshot, person: Person | None) -> None:
         """Track the recognised labels every tick, target seen or not: when a run of harvest or
         walking labels began (``_release_since``), and the last tick of a harvest label held
-        ``HARVEST_EVIDENCE`` (``_last_harvest``)."""
+        ``HARVEST_EVIDENCE`` (``_last_harvest``), which walking held as long -- a walking label or
+        the locked ``person``'s radial speed beyond ``WALKING_AWAY`` -- cancels."""
         act = snap.locked_activity
         if act is not None and (act.startswith("harvest_") or act == "walking"):
             self._release_since = snap.t if self._release_since is None else self._release_since
@@ -170,7 +171,6 @@ class FollowTarget(py_trees.behaviour.Behaviour):
                 self._last_harvest = snap.t
         else:
             self._harvest_since = None
-        person = snap.person(self.bb.locked_id)
         moving = person is not None and abs(person.radial_speed) > WALKING_AWAY  # her track walks, whatever the label
         if act == "walking" or moving:
             self._walking_since = snap.t if self._walking_since is None else self._walking_since
@@ -194,8 +194,8 @@ class FollowTarget(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         snap: Snapshot = self.bb.snapshot
-        self._evidence(snap)
         person = snap.person(self.bb.locked_id)
+        self._evidence(snap, person)
         if person is None or not person.target_ok:
             return Status.FAILURE
         cfg = self.config
