@@ -239,8 +239,9 @@ class PersonTracker:
                     tr.fused = tr.fuser.step(t, None, pose, predicted.get(tid))
                     if tr.fused.point is not None:
                         self._correct(tr, robot_to_world(tr.fused.point, pose), t)
-        for tid in seen:  # tracks detected together are different people: never merged
-            self.tracks[tid].seen_with |= seen - {tid}
+        if len(seen) > 1:  # tracks detected together are different people: never merged
+            for tid in seen:
+                self.tracks[tid].seen_with |= seen - {tid}
         dropped = self._rejoin_kept(t)
         for tid, tr in list(self.tracks.items()):
             unseen = t - tr.last_seen
