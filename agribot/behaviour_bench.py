@@ -42,6 +42,7 @@ import json
 import math
 import os
 import time
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -666,6 +667,11 @@ def figures(commands: Iterable[str]) -> list[Figure]:
                None, 0),
         Figure("accel_reversals_per_s", "accel reversals per s (following)", "mean",
                lambda r: ride(r)["accel_reversals_per_s"], ("<=", 0.5), 2),
+        Figure("accel_steps", "steps beyond the acceleration limit (following)", "total",
+               lambda r: ride(r).get("accel_steps"), ("==", 0), 0),
+        Figure("accel_steps_smoothed", "  of them the smoother's own (no governor cut)", "total",
+               lambda r: ride(r).get("accel_steps_by", {}).get("smoothed", 0) if "accel_steps" in ride(r) else None,
+               None, 0),
         Figure("rms_jerk", "RMS jerk [m/s³]", "mean", lambda r: ride(r)["rms_jerk"], None, 2),
         Figure("mean_dv", "mean |dv| per tick [m/s]", "mean", lambda r: ride(r)["mean_dv"]),
         Figure("reversing_still", "reversing ticks with a still worker", "total",
@@ -711,6 +717,14 @@ def aggregate(trials: list[dict[str, Any]], families: Iterable[str]) -> list[dic
                     "target": list(fig.target) if fig.target else None, "meets": meets(fig.target, cells["all"]),
                     "cells": cells})  # fmt: skip
     return out
+
+
+def step_causes(trials: list[dict[str, Any]]) -> dict[str, int]:
+    """Steps beyond the acceleration limit over ``trials``, by cause, most frequent first."""
+    total: Counter[str] = Counter()
+    for t in trials:
+        total.update(t["intent"]["ride"].get("accel_steps_by", {}))
+    return dict(total.most_common())
 
 
 # --------------------------------------------------------------------------- output
@@ -801,6 +815,10 @@ def main(argv: list[str]) -> int:
                   f"{max(wall, default=float('nan')):.1f} s max; this call {time.perf_counter() - t0:.0f} s")
     console.print("targets are the issue's, judged on the 'all' estimate; shares: pooled ticks/attempts with "
                   "Wilson interval; per-run figures: mean ± 1.96 s/√n; rates: Garwood Poisson interval")
+    causes = step_causes(ok)
+    if causes:
+        console.print("steps beyond the acceleration limit by cause (the governor's rule that tick): "
+                      + "; ".join(f"{k} {n}" for k, n in causes.items()))
     for c in crashes:
         console.print(f"[bold red]crashed[/] {c['key']}: {c['error']}")
     if args.json:
@@ -808,5 +826,5 @@ def main(argv: list[str]) -> int:
             "split": args.split, "seeds": seeds, "tuned_on": TUNED_ON, "recognisers": recog,
             "families": families, "missions": len(ok), "crashes": crashes,
             "wall_s_per_mission": {"mean": float(np.mean(wall)) if wall else None, "max": max(wall, default=None)},
-            "figures": rows, "trials": trials})  # fmt: skip
+            "accel_steps_by": causes, "figures": rows, "trials": trials})  # fmt: skip
     return 1 if crashes else 0

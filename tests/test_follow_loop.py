@@ -191,9 +191,57 @@ def test_intent_figures_by_hand() -> None:
     assert g["near_goal_loading"] == {"share": 5 / 10, "n": 10}  # ticks 20..29: 20-24 near, 25-29 far
     assert g["away_from_still"] == {"ticks": 5, "of": 30, "loading": 5, "harvest": 0}
     assert g["standoff_error_m"]["loading"]["median"] == pytest.approx(0.1)
+    s.governed = [""] * 25 + ["target lost"] + [""] * 4
     ride = ride_figures(rec)
     assert ride["accel_reversals_per_s"] == pytest.approx(0.0)  # one deceleration step only
     assert ride["max_accel"] == pytest.approx(3.0)
+    assert ride["accel_steps"] == 1 and ride["accel_steps_by"] == {"target lost": 1}  # the step at tick 25
+
+
+def test_a_cut_never_makes_the_ramp_reverse() -> None:
+    """The ceiling cuts 0.1 m/s to 0 in one tick (she is at the loading stand-off); the next
+    tick the controller wants +0.04 again. The ramp's memory of the cut's slope must not carry
+    the command through zero: the robot never backs away from the worker it was only slowing
+    for (issue 14: 3 reversing ticks at the stand-off on an evaluation seed)."""
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    for _ in range(20):
+        v, _ = sm.smooth(0.1, 0.0, 0.1)
+        sm.sent(v, 0.0)
+    v, _ = sm.smooth(0.1, 0.0, 0.1, ceiling=0.0)
+    assert v == 0.0
+    sm.sent(v, 0.0)
+    for _ in range(10):
+        v, _ = sm.smooth(0.04, 0.0, 0.1, ceiling=0.5)
+        sm.sent(v, 0.0)
+        assert v >= 0.0
+
+
+def test_a_bystander_walking_towards_the_robot_is_braked_for_within_the_limit() -> None:
+    """A bystander 4 m ahead walks towards the robot at 0.2 m/s (no faster than the near-people
+    speed) while it follows at 1 m/s: the governor's ceiling (near-people cap) falls as the gap
+    closes from both sides. The smoothed, governed command slows within the acceleration limit
+    all the way into the near radius and on inside it."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    v, x, dt = 1.0, 4.0 + ROBOT.length / 2.0, 0.1
+    sm.v, sm.target, sm.wanted = v, v, v
+    steps = []
+    inside = 0
+    while inside < 10:
+        inside += x - ROBOT.length / 2.0 < Safety().near_radius
+        people = [PersonGap(x, 0.0)]
+        cmd, _ = sm.smooth(1.0, 0.0, dt, ceiling=gov.speed_limit(1.0, people))
+        out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
+        sm.sent(out.v, 0.0)
+        steps.append(abs(out.v - v) / dt)
+        v = out.v
+        x -= (v + 0.2) * dt
+    assert v <= Safety().near_speed + 1e-9  # inside the radius at most the near-people speed
+    assert max(steps) <= ROBOT.max_accel + 0.01
 
 
 def test_receding_allowance_rises_at_once_and_falls_at_the_deceleration_limit() -> None:

@@ -288,6 +288,9 @@ class Smoothing(Strict):
     jump_band: Annotated[Finite, Field(gt=0.0, le=2.0)] = 0.15  # [m/s] a change this large passes unfiltered
     reverse_dwell: Annotated[Finite, Field(ge=0.0, le=5.0)] = 1.0  # [s] after easing off, a small speed-up waits
     #   this long (and after speeding up, a small easing): no surge-and-ease round a noisy wanted speed
+    ceiling_lookahead: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.3  # [s] a falling governor ceiling is cut
+    #   to where it will be this much later: the ramp starts braking in time instead of being cut past its limit
+    ceiling_tau: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.2  # [s] low-pass of the ceiling's falling rate
 
 
 class Navigation(Strict):

@@ -91,6 +91,20 @@ def near_speed_for(p: PersonGap, s: Safety, max_speed: float) -> float:
     return min(s.follow_near_speed + min(max(away, 0.0), max_speed), max_speed)
 
 
+BYSTANDER_DECEL_SHARE = 0.5  # share of max_accel in the near-people cap's profile for anyone not followed
+
+
+def profile_decel(p: PersonGap, max_accel: float) -> float:
+    """The deceleration [m/s²] of the near-people cap's profile outside the radius for ``p``.
+
+    On the profile the cap falls at decel·(v + u)/v while the robot drives at v and the person
+    walks towards it at u: the full ``max_accel`` for the followed worker (she walks ahead of the
+    robot, away from it), half of it for everyone else, so that someone walking towards the
+    robot as fast as it drives still leaves a cap the robot can brake down to at its limit
+    instead of one that cuts the command past it."""
+    return max_accel if p.followed else BYSTANDER_DECEL_SHARE * max_accel
+
+
 def near_cap(gap: float, radius: float, cap: float, decel: float) -> float:
     """The speed cap [m/s] for a person at outline ``gap`` [m]: ``cap`` inside ``radius`` [m], and
     outside it the speed from which braking at ``decel`` [m/s²] comes down to ``cap`` by the
@@ -203,7 +217,8 @@ class SafetyGovernor:
             closing = v * p.x > 0.0  # moving towards the side the person is on
             near = gap < s.near_radius
             if not moving_away(v, p.x, self.robot.length):
-                cap = min(cap, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), r.max_accel))
+                cap = min(cap, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed),
+                                         profile_decel(p, r.max_accel)))
             if near and w != 0.0:
                 w = self._turn_limited(w, p, gap, limit, why)
             if closing:
@@ -254,7 +269,8 @@ class SafetyGovernor:
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if not moving_away(v, p.x, r.length):
-                out = min(out, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), r.max_accel))
+                out = min(out, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed),
+                                         profile_decel(p, r.max_accel)))
             if v * p.x > 0.0:
                 out = min(out, self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap))
         return max(out, 0.0)

@@ -50,6 +50,11 @@ def _step(target: float, value: float, rate: float, accel: float, decel: float, 
     new = value + rate * dt
     if (target - new) * err <= 0.0:  # reached or crossed the target: land on it
         new, rate = target, 0.0
+    elif (new < 0.0 <= value or new > 0.0 >= value) and target * new <= 0.0:
+        # A rate left over from a cut (the ceiling fell faster than the ramp) carries the value
+        # through zero although the target is not on that side: stop at zero instead (no
+        # reversing from a worker the robot was only slowing down for).
+        new, rate = 0.0, 0.0
     return new, rate
 
 
@@ -68,6 +73,8 @@ class VelocitySmoother:
     _turn: float = 0.0  # sign of the last target change: +1 speeding up, -1 easing, 0 none yet
     _since_turn: float = math.inf  # [s] since the last target change
     _proposed: tuple[float, float] = (0.0, 0.0)  # the last smoothed command handed on
+    _ceiling: float = math.inf  # [m/s] the last tick's governor ceiling
+    ceiling_fall: float = 0.0  # [m/s²] how fast the ceiling falls (low-passed; 0 while it holds or rises)
 
     def _target(self, v: float, dt: float) -> float:
         """Stages 1-3: the speed [m/s] to ramp to for wanted speed ``v`` [m/s]."""
@@ -99,8 +106,9 @@ class VelocitySmoother:
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
         r, c = self.robot, self.cfg
-        if math.isfinite(ceiling) and abs(v) > ceiling:
-            v = math.copysign(max(ceiling, 0.0), v)
+        ahead = self._ceiling_ahead(ceiling, dt)
+        if abs(v) > ahead:
+            v = math.copysign(max(ahead, 0.0), v)
         if abs(v) < c.deadband:
             v = 0.0
         target = self._target(v, dt)
@@ -108,10 +116,29 @@ class VelocitySmoother:
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         if math.isfinite(ceiling) and abs(sv) > ceiling:  # the filter lags a falling ceiling: follow it
             sv = math.copysign(max(ceiling, 0.0), sv)
-            self.a = (sv - self.v) / dt
+            # The cut is the ceiling's, not a slope the ramp chose: keep at most the deceleration
+            # limit as the ramp's rate, so it does not carry the cut on past the ceiling.
+            self.a = max(min((sv - self.v) / dt, decel), -decel)
         sw, self.alpha = _step(w, self.w, self.alpha, r.max_yaw_accel, r.max_yaw_accel, c.max_yaw_jerk, dt)
         self._proposed = (sv, sw)
         return sv, sw
+
+    def _ceiling_ahead(self, ceiling: float, dt: float) -> float:
+        """The ceiling [m/s] ``cfg.ceiling_lookahead`` seconds on at its (low-passed) falling rate.
+
+        A ceiling that falls -- someone walking into the robot's near radius, its braking envelope
+        closing -- is met by a ramp that needs ``max_accel / max_jerk`` to build its deceleration;
+        cut only to the ceiling of now, the ramp lags it and the ceiling then cuts the command
+        by more than the acceleration limit in one tick. Cutting to where the ceiling is heading
+        lets the ramp brake in time. A rising ceiling is used as it is."""
+        c = self.cfg
+        if not math.isfinite(ceiling):
+            self._ceiling, self.ceiling_fall = math.inf, 0.0
+            return math.inf
+        fall = max((self._ceiling - ceiling) / dt, 0.0) if math.isfinite(self._ceiling) else 0.0
+        self.ceiling_fall += (fall - self.ceiling_fall) * (dt / (c.ceiling_tau + dt) if c.ceiling_tau > 0.0 else 1.0)
+        self._ceiling = ceiling
+        return max(ceiling - self.ceiling_fall * c.ceiling_lookahead, 0.0)
 
     def sent(self, v: float, w: float) -> None:
         """The governed command (v, w) that went to the actuator: the smoother continues from

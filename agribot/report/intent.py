@@ -17,7 +17,11 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
   and while harvesting, after the budget: median and p95;
 - ride: ``accel_reversals_per_s`` (sign changes of the commanded acceleration beyond
   ``ACCEL_NOISE``), ``rms_jerk`` [m/s^3], ``mean_dv`` [m/s per tick], ``max_accel`` [m/s^2]
-  (against the robot's limit), ``reversing_still`` (reversing ticks with her still, any activity);
+  (against the robot's limit), ``reversing_still`` (reversing ticks with her still, any activity),
+  ``accel_steps``: ticks whose speed step exceeds the acceleration limit (by more than
+  ``STEP_TOLERANCE``), and ``accel_steps_by``: the same by cause -- the safety governor's rule
+  that cut the command on that tick (numbers stripped: "target lost", "gap # m: approach
+  limited to # m", ...), or ``"smoothed"`` when the governor let the smoother's command through;
 - gestures: every true command gesture the robot was meant to obey (a lock while nobody is
   locked, any other command from the locked worker, anyone's emergency stop; none while the
   stop is latched):
@@ -30,6 +34,8 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
 from __future__ import annotations
 
 import math
+import re
+from collections import Counter
 from typing import Any
 
 import numpy as np
@@ -42,6 +48,7 @@ STILL = 0.15  # [m/s] hip speed below which the worker counts as standing still
 REVERSING = 0.05  # [m/s] robot speed below -this counts as reversing
 ACCEL_NOISE = 0.05  # [m/s^2] accelerations smaller than this are not counted as reversals
 OBEY_WINDOW = 3.0  # [s] a command gesture must be obeyed within this of its start
+STEP_TOLERANCE = 0.01  # [m/s^2] a speed step counts as beyond the acceleration limit above limit + this
 
 
 def _share(mask: np.ndarray, of: np.ndarray) -> dict[str, float | int | None]:
@@ -114,6 +121,12 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def rule_kind(rule: str) -> str:
+    """The kind of a governor rule, its numbers stripped ("gap 0.39 m: ..." -> "gap # m: ...");
+    ``"smoothed"`` for no rule (the smoother's own command went through)."""
+    return re.sub(r"-?\d+(\.\d+)?", "#", rule) if rule else "smoothed"
+
+
 def ride_figures(rec: Recorder) -> dict[str, Any]:
     """How smooth the ride is in follow mode: acceleration reversals, jerk, speed steps."""
     s, m = rec.series, rec.mission
@@ -128,14 +141,20 @@ def ride_figures(rec: Recorder) -> dict[str, Any]:
     dv = np.diff(s.v)
     acc = dv / dt
     if not pair.any():
-        return out | {"accel_reversals_per_s": None, "rms_jerk": None, "mean_dv": None, "max_accel": None}
+        return out | {"accel_reversals_per_s": None, "rms_jerk": None, "mean_dv": None, "max_accel": None,
+                      "accel_steps": 0, "accel_steps_by": {}}  # fmt: skip
     a = acc[pair]
     signs = np.sign(np.where(np.abs(a) > ACCEL_NOISE, a, 0.0))
     nz = signs[signs != 0]
     reversals = int((nz[1:] != nz[:-1]).sum()) if len(nz) > 1 else 0
     triple = pair[1:] & pair[:-1]
     jerk = np.diff(acc) / dt[1:]
+    beyond = np.flatnonzero(pair & (np.abs(acc) > m.robot.max_accel + STEP_TOLERANCE))
+    governed = np.asarray(s.governed, dtype=str) if len(s.governed) == len(s.t) else np.full(len(s.t), "")
+    causes = Counter(rule_kind(governed[i + 1]) for i in beyond)
     return out | {
+        "accel_steps": len(beyond),
+        "accel_steps_by": dict(sorted(causes.items())),
         "accel_reversals_per_s": reversals / max(out["follow_s"], 1e-9),
         "rms_jerk": float(np.sqrt(np.mean(jerk[triple] ** 2))) if triple.any() else None,
         "mean_dv": float(np.mean(np.abs(dv[pair]))),

@@ -47,6 +47,7 @@ class Series:
     clearance: list[float] = field(default_factory=list)  # robot outline -> nearest solid box [m]
     workers: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     followed: list[str] = field(default_factory=list)  # who the locked track saw while following ("" else)
+    governed: list[str] = field(default_factory=list)  # the governor's first rule that changed the command ("" none)
 
 
 SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
@@ -135,6 +136,7 @@ class Recorder:
         s.activity_seen.append(snap.locked_activity or "")
         s.min_gap.append(min(gaps) if gaps else math.inf)
         s.clearance.append(clearance)
+        s.governed.append(safe.interventions[0] if safe.interventions else "")
 
     def count_commands(self, t: float, decisions: list[Decision], tracker: PersonTracker) -> None:
         """Who really made each obeyed gesture: the latency from its true onset [s], and the
