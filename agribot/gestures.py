@@ -84,6 +84,9 @@ class GestureSpec:
     hand_shape: str | None = None  # reserved for hand keypoints ("fist", "open")
     elbow_pole_left: Vec3 = (0.0, 1.0, -0.6)
     elbow_pole_right: Vec3 = (0.0, -1.0, -0.6)
+    #: The arm ("left"/"right") whose wrist must swing side to side for a window to vote for this
+    #: gesture (the swing check, :mod:`models.gesture.swing`); None: no such check.
+    swing: str | None = None
 
 
 GESTURES: dict[str, GestureSpec] = {}
@@ -95,6 +98,8 @@ def register_gesture(spec: GestureSpec) -> GestureSpec:
     (:func:`agribot.core.vocabulary.register_command`), else :class:`VocabularyError` names it."""
     if spec.name in GESTURES:
         raise ValueError(f"gesture {spec.name!r} is already registered")
+    if spec.swing not in (None, "left", "right"):
+        raise ValueError(f"gesture {spec.name!r}: swing must be 'left', 'right' or None, got {spec.swing!r}")
     if spec.command is not None and not is_command(spec.command):
         raise VocabularyError(f"gesture {spec.name!r} gives command {spec.command!r}, which is not registered "
                               f"(agribot.core.vocabulary.register_command first); registered: {', '.join(COMMANDS)}")
@@ -186,7 +191,7 @@ def _both(motion: Callable[[float, GestureStyle, BodyDims], Vec3]) -> GestureMot
 
 
 register_gesture(GestureSpec("left_hand_wave", "lock", _left(wave_hand),
-                             "left hand waved side to side at or above the head"))
+                             "left hand waved side to side at or above the head", swing="left"))
 register_gesture(GestureSpec("left_hand_raise", "unlock", _left(raise_hand),
                              "left hand lifted above shoulder level and held"))
 register_gesture(GestureSpec("left_hand_come", "follow", _left(come_hand),
@@ -196,7 +201,7 @@ register_gesture(GestureSpec("left_fist", "pause", _left(fist_hand),
                              "left forearm raised in front and held still (fist)",
                              hand_shape="fist", elbow_pole_left=(-0.5, 0.4, -1.0)))
 register_gesture(GestureSpec("right_hand_wave", "navigate", _right(wave_hand),
-                             "right hand waved side to side at or above the head"))
+                             "right hand waved side to side at or above the head", swing="right"))
 register_gesture(GestureSpec("right_fist", "return", _right(fist_hand),
                              "right forearm raised in front and held still (fist)",
                              hand_shape="fist", elbow_pole_right=(-0.5, -0.4, -1.0)))

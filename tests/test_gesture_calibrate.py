@@ -16,14 +16,18 @@ from agribot.recognisers.gesture import (
     window_distance,
 )
 from models.gesture.calibrate import (
+    AGREE_SHARE_GRID,
     DETECTION_BUDGET,
     DETECTION_TARGET,
     FAR_AGREE_GRID,
     FAR_GRID_M,
     MARGIN_GRID,
+    SWING_BUDGET,
+    SWING_GRID,
     VERY_FAR_AGREE_GRID,
     VERY_FAR_BUDGET,
     VERY_FAR_GRID_M,
+    both_false,
     calibrate,
 )
 from models.gesture.lstm import load_model
@@ -58,6 +62,17 @@ def test_a_window_not_clearly_above_standing_votes_standing() -> None:
     assert [plain.step(P_UNSURE, 2.0) for _ in range(2)] == [None, WAVE]
 
 
+def test_a_share_of_the_last_windows_is_enough_with_a_k_of_n_vote() -> None:
+    """agree 5 at share 0.8: 4 of the last 5 windows -- one look-alike window in a wave no
+    longer restarts the count; the label is the newest window's class only."""
+    seq = [P_WAVE, P_WAVE, np.array([0.1, 0.9]), P_WAVE, P_WAVE]
+    strict = LabelHysteresis(agree=5, far=FarHysteresis(agree_share=1.0), idle=STANDING)
+    assert [strict.step(p, 2.0) for p in seq] == [None] * 5
+    vote = LabelHysteresis(agree=5, far=FarHysteresis(agree_share=0.8), idle=STANDING)
+    assert [vote.step(p, 2.0) for p in seq] == [None] * 4 + [WAVE]
+    assert vote.step(np.array([0.1, 0.9]), 2.0) == WAVE  # 1 standing of 5: the wave holds
+
+
 def test_window_distance_is_the_median_shoulder_range() -> None:
     w = np.zeros((2, 10, 17, 4))
     w[..., 3] = 1.0
@@ -82,6 +97,8 @@ def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:
         assert (rec.far.far_m, rec.far.far_agree, rec.far.margin) == (s["far_m"], s["far_agree"], s["margin"])
         assert (rec.far.very_far_m, rec.far.very_far_agree) == (s.get("very_far_m", math.inf),
                                                                 s.get("very_far_agree", rec.agree))  # fmt: skip
+        assert rec.far.swing_amplitude == s.get("swing_amplitude", 0.0)
+        assert rec.far.agree_share == s.get("agree_share", 1.0)
     with pytest.raises(ValueError, match="far_agree"):
         NeuralGestureRecogniser(far=FarHysteresis(6.0, 99))
 
@@ -95,9 +112,19 @@ def test_calibration_keeps_detection_within_budget_and_is_deterministic(tmp_path
     cal = a["calibration"]
     assert len(cal["grid"]) == len(FAR_GRID_M) * len(FAR_AGREE_GRID) * len(MARGIN_GRID)
     assert len(cal["very_far_grid"]) == 1 + len(VERY_FAR_GRID_M) * len(VERY_FAR_AGREE_GRID)
-    chosen, stage1, plain = cal["chosen"], cal["stage1"], cal["plain"]
+    assert len(cal["swing_grid"]) == len(AGREE_SHARE_GRID) * len(SWING_GRID) * len(MARGIN_GRID)  # stage 2's too
+    chosen, stage1, stage2, plain = cal["chosen"], cal["stage1"], cal["stage2"], cal["plain"]
     assert stage1["detection_min"] >= min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET) - 1e-9
-    assert stage1["detection_min"] - chosen["detection_min"] <= VERY_FAR_BUDGET + 1e-9
-    assert chosen["false_per_10_min"] <= stage1["false_per_10_min"] <= plain["false_per_10_min"]
-    assert (a["far_m"], a["far_agree"], a["margin"]) == (stage1["far_m"], stage1["far_agree"], stage1["margin"])
-    assert (a["very_far_m"], a["very_far_agree"]) == (chosen["very_far_m"], chosen["very_far_agree"])
+    assert stage1["detection_min"] - stage2["detection_min"] <= VERY_FAR_BUDGET + 1e-9
+    assert stage2["false_per_10_min"] <= stage1["false_per_10_min"] <= plain["false_per_10_min"]
+    assert (stage2["far_m"], stage2["far_agree"], stage2["margin"]) == (stage1["far_m"], stage1["far_agree"],
+                                                                         stage1["margin"])  # fmt: skip
+    # stage 3: the swing check, the share and the margin, never losing any command's detection
+    assert stage2["detection_min"] - chosen["detection_min"] <= SWING_BUDGET + 1e-9
+    assert all(chosen["detection_by_class"][c] >= d - SWING_BUDGET - 1e-9
+               for c, d in stage2["detection_by_class"].items())  # fmt: skip
+    assert both_false(chosen) <= both_false(stage2)
+    assert (a["far_m"], a["far_agree"], a["very_far_m"], a["very_far_agree"]) == (
+        stage2["far_m"], stage2["far_agree"], stage2["very_far_m"], stage2["very_far_agree"])
+    assert (a["margin"], a["swing_amplitude"], a["agree_share"]) == (chosen["margin"], chosen["swing_amplitude"],
+                                                                      chosen["agree_share"])  # fmt: skip

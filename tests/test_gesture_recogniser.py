@@ -11,7 +11,7 @@ import torch
 
 from agribot.mission import Camera, Perception, RecogniserChoice
 from agribot.recognisers.base import RecogniserContext, build_recogniser
-from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser
+from agribot.recognisers.gesture import DEFAULT_WEIGHTS, FarHysteresis, NeuralGestureRecogniser
 from agribot.skeleton import Joint
 from models.gesture.features import NUM_FEATURES, SkeletonShapeError
 from models.gesture.lstm import BACKENDS, GestureLSTM, GestureModel, GestureWeightsError, load_model, save_model
@@ -214,8 +214,9 @@ def test_window_on_the_tick_grid_equals_the_resampled_window(recogniser: NeuralG
 
 
 def test_a_label_changes_only_after_agreeing_windows(recogniser: NeuralGestureRecogniser) -> None:
-    """Hysteresis: a look-alike shorter than ``agree`` windows never reaches the gate."""
-    rec = NeuralGestureRecogniser(agree=4)
+    """Hysteresis: a look-alike shorter than ``agree`` windows never reaches the gate (the plain
+    rule: ``agree`` in a row, no swing check -- the calibrated extras have tests of their own)."""
+    rec = NeuralGestureRecogniser(agree=4, far=FarHysteresis())
     feats_seen = []
     scripted = iter([0, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1])  # class index per window
 

@@ -7,7 +7,7 @@ the shipped LSTM (``models/weights/gesture.pt``, or ``RecogniserChoice.weights``
 
 Output labels are gesture-vocabulary names (``"left_hand_wave"``, ``"standing"``, ...).
 ``None`` means no opinion: less than a full window of history yet, no agreement of
-``agree`` consecutive windows yet, or a window in which a shoulder or elbow is missing too
+``agree`` windows yet (:class:`LabelHysteresis`), or a window in which a shoulder or elbow is missing too
 often to read a gesture (then no gesture can ever become a command). Wrists may be missing
 (a hand outside the image); the features flag them per sample.
 
@@ -41,6 +41,7 @@ from models.gesture.features import (
     window_features,
 )
 from models.gesture.lstm import GestureModel, load_model
+from models.gesture.swing import allowed, swing_arms, swing_counts
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
 HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
@@ -68,6 +69,12 @@ class FarHysteresis:
     margin: float = 0.0  # a command window leading the best non-command class by less votes for it
     very_far_m: float = math.inf
     very_far_agree: int = AGREE
+    #: the swing check's threshold [shoulder widths] (:mod:`models.gesture.swing`): a window votes
+    #: for a gesture with a swing arm only when that wrist swung side to side; 0: no check
+    swing_amplitude: float = 0.0
+    #: share of the last k windows that must vote for a new label (1: all k, consecutively; less:
+    #: one look-alike window among a wave's does not restart the count)
+    agree_share: float = 1.0
 
     def agree_at(self, distance: float, agree: int = AGREE) -> int:
         """Agreeing windows a new label needs at ``distance`` [m] (``agree`` when near)."""
@@ -79,12 +86,14 @@ class FarHysteresis:
     def from_meta(cls, meta: dict) -> FarHysteresis:
         s = meta.get("streaming", {})
         return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)),
-                   float(s.get("very_far_m", math.inf)), int(s.get("very_far_agree", AGREE)))  # fmt: skip
+                   float(s.get("very_far_m", math.inf)), int(s.get("very_far_agree", AGREE)),
+                   float(s.get("swing_amplitude", 0.0)), float(s.get("agree_share", 1.0)))  # fmt: skip
 
 
 class LabelHysteresis:
     """One person's label filter: the reported class changes only once the last ``k``
-    consecutive windows' arg-max class is the new one, ``k = agree`` for windows at most
+    consecutive windows' arg-max class is the new one (with ``far.agree_share`` < 1: once that
+    share of the last ``k`` votes is, the newest among them), ``k = agree`` for windows at most
     ``far.far_m`` away, ``far.far_agree`` beyond and ``far.very_far_agree`` beyond
     ``far.very_far_m`` (:meth:`FarHysteresis.agree_at`). :meth:`step` takes a window's class
     probabilities (C,) and distance [m] (None: no readable window, which restarts it) and
@@ -103,11 +112,16 @@ class LabelHysteresis:
         self._tops.clear()
         self.stable = None
 
-    def step(self, p: np.ndarray | None, distance: float = 0.0) -> int | None:
+    def step(self, p: np.ndarray | None, distance: float = 0.0, allowed: np.ndarray | None = None) -> int | None:
+        """``allowed``: (C,) bool, the classes this window may vote for (the swing check,
+        :func:`models.gesture.swing.allowed`); a top class it rules out votes for the likeliest
+        non-command class. None: every class."""
         if p is None:
             self.reset()
             return None
         top = int(np.argmax(p))
+        if allowed is not None and self.idle and not allowed[top]:
+            top = max(self.idle, key=lambda i: p[i])  # a "wave" whose hand never swung: not a wave
         if self.idle and top not in self.idle:
             best_idle = max(self.idle, key=lambda i: p[i])
             if p[top] - p[best_idle] < self.far.margin:
@@ -115,8 +129,17 @@ class LabelHysteresis:
         self._tops.append(top)
         k = self.far.agree_at(distance, self.agree)
         last = list(self._tops)[-k:]
-        if len(last) == k and len(set(last)) == 1:
-            self.stable = last[0]
+        if len(last) < k:
+            return self.stable
+        if self.far.agree_share >= 1.0:
+            if len(set(last)) == 1:
+                self.stable = last[0]
+            return self.stable
+        # k-of-n: the newest window's class takes over once it holds the share of the last k
+        # (and is the newest vote, so a label never changes to one the person has stopped showing)
+        need = math.ceil(self.far.agree_share * k - 1e-9)
+        if last.count(top) >= need:
+            self.stable = top
         return self.stable
 
 
@@ -185,6 +208,8 @@ class NeuralGestureRecogniser:
                 raise ValueError(f"{name} must be 1-{MAX_AGREE} windows, got {k}")
         self.classes = self.model.classes
         self._idle = idle_indices(self.classes)
+        self._swing_arms = swing_arms(self.classes)
+        self._swing_checked = self.far.swing_amplitude > 0.0 and bool((self._swing_arms >= 0).any())
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
@@ -221,8 +246,10 @@ class NeuralGestureRecogniser:
         windows = np.stack([w for *_, w in due])
         readable = arms_readable(windows)
         distance = window_distance(windows)
+        swing_ok = None
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
+            swing_ok = self._swing_gate(windows[readable], probs)
         k = 0
         for (i, track, t, _), ok, dist in zip(due, readable, distance, strict=True):
             if not ok:
@@ -230,15 +257,29 @@ class NeuralGestureRecogniser:
                 track.last = out[i] = None
                 continue
             track.probs.append(probs[k])
+            ok_classes = None if swing_ok is None else swing_ok[k]
             k += 1
             recent = list(track.probs)[-self.smoothing:]
             p = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
-            c = track.hysteresis.step(p, float(dist))
+            c = track.hysteresis.step(p, float(dist), ok_classes)
             if c is None:
                 track.last = out[i] = None  # no agreement yet
                 continue
             probs_w = dict(zip(self.classes, p.tolist(), strict=True))
             track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t), probs_w)
+        return out
+
+    def _swing_gate(self, windows: np.ndarray, probs: np.ndarray) -> np.ndarray | None:
+        """(N, C) classes each readable window may vote for (the swing check), or None when the
+        check is off. Only windows whose top class has a swing arm are measured (the 10 Hz tick
+        does no work for the others)."""
+        if not self._swing_checked:
+            return None
+        out = np.ones(probs.shape, dtype=bool)
+        need = np.flatnonzero(self._swing_arms[np.argmax(probs, axis=1)] >= 0)
+        if len(need):
+            counts = swing_counts(windows[need], self.far.swing_amplitude)
+            out[need] = allowed(counts, self._swing_arms)
         return out
 
     @staticmethod

@@ -28,6 +28,14 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point (ties alike).
    A standing worker stays where she is for minutes, so a far one sends her look-alikes at the
    far range all that time: the farthest range gets its own, small detection budget.
+6. stage 3: on top of it, the swing check's threshold (:mod:`models.gesture.swing`, or none),
+   the share of the last k windows a new label needs (``agree_share``: k consecutive, or a
+   k-of-n vote that one look-alike window does not restart) and the margin again, jointly
+   (the check may let a smaller margin reject the same look-alikes): the point with the fewest
+   synthetic false commands per 10 min *plus* real ones per minute (each against its 0.5
+   target; :func:`both_false`) among those where no command loses more than ``SWING_BUDGET``
+   (0) of its detection against stage 2's point (:func:`keeps_each_command`: per command, as
+   the check acts on the waves alone).
 
 Deterministic for a seed. Run by ``agribot train gesture`` (result stored in the weights'
 ``meta["streaming"]``), or alone on existing weights: ``agribot train gesture --calibrate-only``.
@@ -37,8 +45,9 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -49,6 +58,7 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
+from models.gesture.swing import allowed, swing_arms, swing_counts
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
     OBEY_WITHIN_S,
@@ -63,6 +73,7 @@ from models.realdata import data_root
 DETECTION_BUDGET = 0.04  # largest accepted loss of the worst command's detection (share of attempts)
 DETECTION_TARGET = 0.95  # ... but never a floor above this (issue 15: every command >= 0.95 within 3 s)
 VERY_FAR_BUDGET = 0.02  # further loss accepted for the very-far tier (stage 2)
+SWING_BUDGET = 0.0  # further loss accepted for the swing check and the margin chosen with it (stage 3)
 STREAMS_PER_KIND = 64  # calibration idle streams per kind (x SECONDS: 128 min per kind)
 SECONDS = 120.0  # [s] per calibration stream
 FAR_GRID_M = (6.0, 7.0, 8.0)
@@ -70,6 +81,8 @@ FAR_AGREE_GRID = (AGREE, 6, 8, 10, 12, 14, 16)
 MARGIN_GRID = (0.0, 0.3, 0.5, 0.7, 0.9)  # p(top) - p(standing) a window needs to vote for a gesture
 VERY_FAR_GRID_M = (8.0, 8.5, 9.0)
 VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
+SWING_GRID = (0.0, 0.15, 0.25, 0.35, 0.5)  # swing check thresholds [shoulder widths]; 0: no check
+AGREE_SHARE_GRID = (1.0, 0.8, 0.7)  # share of the last k windows a new label needs (1: k consecutive)
 
 
 @dataclass(frozen=True)
@@ -82,6 +95,10 @@ class Recorded:
     distance: np.ndarray
     label: str | None
     onset: float = 0.0
+    #: per swing threshold of :data:`SWING_GRID`, the (W, 2) wrist reversal counts of each window
+    #: (:func:`models.gesture.swing.swing_counts`)
+    swings: dict[float, np.ndarray] = field(default_factory=dict)
+    real: bool = False  # a real recording (UTD-MHAD training subject), not a synthetic stream
 
 
 def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
@@ -93,7 +110,8 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     p = np.full((len(w), n_classes), np.nan)
     if ok.any():
         p[ok] = clf.many(window_features(w[ok]))
-    return Recorded(p, window_distance(w), label, onset)
+    swings = {a: swing_counts(w, a) for a in SWING_GRID if a > 0.0}
+    return Recorded(p, window_distance(w), label, onset, swings)
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -137,19 +155,26 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        out.append(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S))
+        rec = _windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S)
+        out.append(Recorded(rec.probs, rec.distance, rec.label, rec.onset, rec.swings, real=True))
     return out
 
 
 def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: CommandGate,
            agree: int = AGREE) -> list[tuple[float, str]]:  # fmt: skip
-    """(time [s], gesture) of the commands that fire on ``seq`` (recogniser hysteresis + runtime gate)."""
+    """(time [s], gesture) of the commands that fire on ``seq`` (recogniser hysteresis with the
+    swing check at ``far.swing_amplitude`` + runtime gate)."""
     hyst = LabelHysteresis(agree, far, idle_indices(classes))
     flt = CommandGateFilter(gate, default_command_map())
+    ok = None
+    if far.swing_amplitude > 0.0:
+        if far.swing_amplitude not in seq.swings:
+            raise ValueError(f"swing threshold {far.swing_amplitude} was not recorded (grid {SWING_GRID})")
+        ok = allowed(seq.swings[far.swing_amplitude], swing_arms(classes))
     fired = []
     for i, (p, d) in enumerate(zip(seq.probs, seq.distance, strict=True)):
         t = i / RATE_HZ
-        c = hyst.step(None if np.isnan(p[0]) else p, float(d))
+        c = hyst.step(None if np.isnan(p[0]) else p, float(d), None if ok is None else ok[i])
         ev = flt.update(0, None if c is None else Estimate(classes[c], float(p[c]), t), t)
         if ev is not None:
             fired.append((t, ev.gesture))
@@ -157,42 +182,76 @@ def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: Comm
 
 
 def score(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis,
-          gate: CommandGate | None = None) -> dict[str, float]:  # fmt: skip
+          gate: CommandGate | None = None) -> dict[str, Any]:  # fmt: skip
     """False commands per 10 min on the idle streams; on the clips, detection (the command fires
     within :data:`OBEY_WITHIN_S` of the movement's onset) overall and of the worst command
     (``detection_min``), and wrong commands."""
     gate = gate or CommandGate()
     false, minutes, wrong = 0, 0.0, 0
+    by_source = {True: [0, 0.0], False: [0, 0.0]}  # real?: [false commands, minutes]
     hits: dict[str, list[bool]] = {}
     for s in seqs:
         fired = replay(s, classes, far, gate)
         if s.label is None:
+            m = (len(s.probs) + WINDOW_SAMPLES - 1) / RATE_HZ / 60.0
             false += len(fired)
-            minutes += (len(s.probs) + WINDOW_SAMPLES - 1) / RATE_HZ / 60.0
+            minutes += m
+            by_source[s.real][0] += len(fired)
+            by_source[s.real][1] += m
         else:
             hits.setdefault(s.label, []).append(any(g == s.label and t - s.onset <= OBEY_WITHIN_S + 1e-9
                                                     for t, g in fired))  # fmt: skip
             wrong += any(g != s.label for _, g in fired)
     n = sum(len(v) for v in hits.values())
     return {"false_per_10_min": 10.0 * false / max(minutes, 1e-9),
+            "synthetic_false_per_10_min": 10.0 * by_source[False][0] / max(by_source[False][1], 1e-9),
+            "real_false_per_min": by_source[True][0] / by_source[True][1] if by_source[True][1] else 0.0,
             "detection": sum(sum(v) for v in hits.values()) / max(n, 1),
             "detection_min": min((float(np.mean(v)) for v in hits.values()), default=0.0),
+            "detection_by_class": {c: float(np.mean(v)) for c, v in sorted(hits.items())},
             "wrong_command": wrong / max(n, 1), "minutes": minutes, "clips": n}  # fmt: skip
 
 
-def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis) -> dict[str, float]:
+def _rounded(r: dict[str, Any]) -> dict[str, Any]:
+    """Scores rounded to 4 places as stored (per-class ones too)."""
+    return {q: ({c: round(x, 4) for c, x in v.items()} if isinstance(v, dict) else round(v, 4)) for q, v in r.items()}
+
+
+def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis) -> dict[str, Any]:
     """One grid point: its parameters and scores (rounded, as stored)."""
     r = score(seqs, classes, far)
     return {"far_m": far.far_m, "far_agree": far.far_agree, "margin": far.margin, "very_far_m": far.very_far_m,
-            "very_far_agree": far.very_far_agree, **{q: round(v, 4) for q, v in r.items()}}  # fmt: skip
+            "very_far_agree": far.very_far_agree, "swing_amplitude": far.swing_amplitude,
+            "agree_share": far.agree_share,
+            **_rounded(r)}  # fmt: skip
 
 
-def _fewest_false(points: list[dict[str, float]], floor: float) -> dict[str, float]:
-    """The point whose worst command's detection is >= ``floor`` with the fewest false commands
-    (ties: more detection, then the shorter hysteresis, the smaller margin, the farther tiers)."""
-    ok = [g for g in points if g["detection_min"] >= floor - 1e-9]
-    return min(ok, key=lambda g: (g["false_per_10_min"], -g["detection"], g["very_far_agree"], g["far_agree"],
-                                  g["margin"], -g["very_far_m"], -g["far_m"]))  # fmt: skip
+def both_false(point: dict[str, Any]) -> float:
+    """Stage 3's false-command figure: synthetic false commands per 10 min plus real ones per
+    minute -- each against its issue target (0.5 per 10 simulated minutes, 0.5 per minute of real
+    non-command motion), so the few real minutes weigh as much as the many synthetic ones."""
+    return point["synthetic_false_per_10_min"] + point["real_false_per_min"]
+
+
+def keeps_each_command(point: dict[str, Any], base: dict[str, Any], budget: float) -> bool:
+    """Whether every command's detection at ``point`` is at least ``base``'s less ``budget``:
+    the swing check acts on the waves only, so the worst command's detection alone would let
+    it cost the waves up to that floor unseen."""
+    return all(point["detection_by_class"].get(c, 0.0) >= d - budget - 1e-9
+               for c, d in base["detection_by_class"].items())  # fmt: skip
+
+
+def _fewest_false(points: list[dict[str, Any]], floor: float, key: Callable[[dict[str, Any]], float] | None = None,
+                  keep: Callable[[dict[str, Any]], bool] | None = None) -> dict[str, Any]:  # fmt: skip
+    """The point whose worst command's detection is >= ``floor`` (and, with ``keep``, that
+    ``keep`` accepts) with the fewest false commands (``key``, default all false commands per
+    10 min; ties: more detection, then the shorter hysteresis, the smaller margin, the smaller
+    swing threshold, the larger share, the farther tiers)."""
+    ok = [g for g in points if g["detection_min"] >= floor - 1e-9 and (keep is None or keep(g))]
+    first = key or (lambda g: g["false_per_10_min"])
+    return min(ok, key=lambda g: (first(g), -g["detection"], g["very_far_agree"], g["far_agree"], g["margin"],
+                                  g.get("swing_amplitude", 0.0), -g.get("agree_share", 1.0), -g["very_far_m"],
+                                  -g["far_m"]))  # fmt: skip
 
 
 def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -209,12 +268,21 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
     near = FarHysteresis(stage1["far_m"], int(stage1["far_agree"]), stage1["margin"])
     very_far = [stage1] + [_point(seqs, classes, FarHysteresis(near.far_m, near.far_agree, near.margin, vm, k))
                            for vm in VERY_FAR_GRID_M for k in VERY_FAR_AGREE_GRID]  # fmt: skip
-    best = _fewest_false(very_far, stage1["detection_min"] - VERY_FAR_BUDGET)
+    stage2 = _fewest_false(very_far, stage1["detection_min"] - VERY_FAR_BUDGET)
+    swing = [stage2] + [_point(seqs, classes, FarHysteresis(stage2["far_m"], int(stage2["far_agree"]), margin,
+                                                            stage2["very_far_m"], int(stage2["very_far_agree"]), a,
+                                                            share))
+                        for share in AGREE_SHARE_GRID for a in SWING_GRID for margin in MARGIN_GRID
+                        if (share, a, margin) != (1.0, 0.0, stage2["margin"])]  # fmt: skip
+    best = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
+                         keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
     return {
         "far_m": best["far_m"], "far_agree": best["far_agree"], "margin": best["margin"],
         "very_far_m": best["very_far_m"], "very_far_agree": best["very_far_agree"],
+        "swing_amplitude": best["swing_amplitude"], "agree_share": best["agree_share"],
         "calibration": {"seed": seed, "streams_per_kind": streams, "seconds": seconds, "clips_per_class": clips,
                         "detection_budget": DETECTION_BUDGET, "very_far_budget": VERY_FAR_BUDGET,
-                        "plain": {q: round(v, 4) for q, v in plain.items()}, "stage1": stage1,
-                        "chosen": best, "grid": grid, "very_far_grid": very_far},
+                        "swing_budget": SWING_BUDGET,
+                        "plain": _rounded(plain), "stage1": stage1, "stage2": stage2,
+                        "chosen": best, "grid": grid, "very_far_grid": very_far, "swing_grid": swing},
     }  # fmt: skip

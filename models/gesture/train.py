@@ -476,7 +476,15 @@ def _streaming_lines(meta: dict) -> list[str]:
             f"calibration false commands {c['plain']['false_per_10_min']:.2f} -> "
             f"{c['chosen']['false_per_10_min']:.2f} per 10 min, detection {c['plain']['detection']:.3f} -> "
             f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g}"
-            + (f", plus {c['very_far_budget']:g} for the very-far tier" if "very_far_budget" in c else "") + ")."]
+            + (f", plus {c['very_far_budget']:g} for the very-far tier" if "very_far_budget" in c else "") + ")"
+            + (f"; a window votes for a wave only when that wrist reversed its sideways motion at least twice "
+               f"by {s['swing_amplitude']:g} shoulder widths (swing check, `models/gesture/swing.py`; stage 3 "
+               f"chose it and the margin on synthetic false commands per 10 min plus real ones per minute: "
+               f"{c['stage2']['synthetic_false_per_10_min']:.2f} + {c['stage2']['real_false_per_min']:.2f} -> "
+               f"{c['chosen']['synthetic_false_per_10_min']:.2f} + {c['chosen']['real_false_per_min']:.2f})"
+               if s.get("swing_amplitude") and "stage2" in c else "")
+            + (f"; a new label needs {s['agree_share']:g} of the last k windows (a k-of-n vote), not k in a row"
+               if s.get("agree_share", 1.0) < 1.0 else "") + "."]
 
 
 if __name__ == "__main__":

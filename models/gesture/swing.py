@@ -1,0 +1,143 @@
+"""The swing check: does a window's wave really swing side to side? (issue 15: open-set rejection)
+
+Real people's one-arm movements -- a knock on a door, a swipe, a throw, drawing a circle --
+were read by the network as the right-hand wave and fired ``navigate``, about once a minute.
+A wave differs from all of them in one plain, measurable way: the hand goes side to side
+across the body, and back, and across again. So a window may vote for a gesture whose
+:class:`agribot.gestures.GestureSpec` names a ``swing`` arm only when that arm's wrist
+reverses its sideways motion at least :data:`SWING_REVERSALS` times in the window, each
+swing at least ``amplitude`` shoulder widths (the threshold is calibrated on training
+subjects, :mod:`models.gesture.calibrate`; 0 switches the check off).
+
+Geometry (robot frame, metres; :mod:`agribot.core.skeleton`): the sideways axis is the
+horizontal shoulder line, right shoulder -> left shoulder, averaged over the window (depth
+noise on one sample does not turn it); a wrist's sideways position is its offset from the
+shoulders' midpoint along that axis, divided by the window's median shoulder width, so a
+child's wave and a tall adult's are measured alike, and a body turned away from the robot
+keeps its own sideways axis. The reversals are counted with a zig-zag of that threshold:
+noise smaller than it never counts, one sweep across counts 0, across and back 1.
+
+A wrist seen in fewer than :data:`MIN_WRIST_SEEN` of the samples cannot be checked (a hand
+above the image close to the robot): the window then passes (``UNKNOWN``), the network's
+word alone decides, as before.
+
+The emergency stop's both-hands wave names no swing arm: nothing makes stopping harder.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from agribot.core.skeleton import Joint
+from agribot.gestures import GESTURES
+
+SWING_REVERSALS = 2  # reversals of the sideways motion a wave window must show (across, back, across)
+MIN_WRIST_SEEN = 0.5  # share of the window's samples the wrist must be seen in to be checked
+UNKNOWN = -1  # reversal count of a window whose wrist cannot be checked
+_MIN_CONFIDENCE = 0.5
+_SCALAR_ROWS = 8  # up to this many windows the zig-zag runs in plain Python (cheaper than numpy's overhead)
+_WRIST = {"left": Joint.LEFT_WRIST, "right": Joint.RIGHT_WRIST}
+
+
+def sideways(windows: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """The ``side`` ("left"/"right") wrist's sideways position [shoulder widths] per sample and
+    whether it was seen: (N, T, 17, 4) -> (N, T) float (NaN unseen), (N, T) bool."""
+    w = np.asarray(windows, dtype=np.float64)
+    sl, sr = w[:, :, Joint.LEFT_SHOULDER, :2], w[:, :, Joint.RIGHT_SHOULDER, :2]
+    line = sl - sr  # (N, T, 2)
+    ok = np.isfinite(line).all(-1) & (w[:, :, Joint.LEFT_SHOULDER, 3] >= _MIN_CONFIDENCE) \
+        & (w[:, :, Joint.RIGHT_SHOULDER, 3] >= _MIN_CONFIDENCE)  # fmt: skip
+    n = ok.sum(axis=1)
+    axis = np.where(ok[..., None], line, 0.0).sum(axis=1) / np.maximum(n, 1)[:, None]  # the window's shoulder line
+    norms = np.sort(np.where(ok, np.hypot(line[..., 0], line[..., 1]), np.inf), axis=1)  # unseen last
+    rows = np.arange(len(w))
+    width = 0.5 * (norms[rows, np.maximum(n - 1, 0) // 2] + norms[rows, n // 2])  # median width [m]
+    axis = axis / np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-6)[:, None]
+    wrist = w[:, :, _WRIST[side]]
+    seen = (wrist[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wrist[..., :2]).all(-1) & ok & (n > 0)[:, None]
+    rel = np.where(seen[..., None], wrist[..., :2] - 0.5 * (sl + sr), 0.0)
+    u = (rel[..., 0] * axis[:, None, 0] + rel[..., 1] * axis[:, None, 1]) / np.clip(width, 0.05, 10.0)[:, None]
+    return np.where(seen, u, np.nan), seen
+
+
+def _reversals_row(u: list[float], amplitude: float) -> int:
+    """:func:`reversals` of one row, in plain Python (the 10 Hz tick's one or few windows)."""
+    count, direction = 0, 0
+    lo = hi = ext = math.nan
+    for x in u:
+        if x != x:  # NaN: unseen sample
+            continue
+        if direction == 0:
+            lo = x if not lo <= x else lo
+            hi = x if not hi >= x else hi
+            if x - lo >= amplitude:
+                direction, ext = 1, x
+            elif hi - x >= amplitude:
+                direction, ext = -1, x
+        elif direction > 0:
+            ext = max(ext, x)
+            if ext - x >= amplitude:
+                count, direction, ext = count + 1, -1, x
+        else:
+            ext = min(ext, x)
+            if x - ext >= amplitude:
+                count, direction, ext = count + 1, 1, x
+    return count
+
+
+def reversals(u: np.ndarray, amplitude: float) -> np.ndarray:
+    """Zig-zag reversals of each row of ``u`` (N, T) with threshold ``amplitude`` (same units):
+    a reversal counts once the value has come back by at least ``amplitude`` from its last
+    extreme. NaN samples are skipped. Returns (N,) int."""
+    u = np.asarray(u, dtype=np.float64)
+    if len(u) <= _SCALAR_ROWS:
+        return np.array([_reversals_row(row, amplitude) for row in u.tolist()], dtype=int)
+    n = len(u)
+    count = np.zeros(n, dtype=int)
+    direction = np.zeros(n)  # +1 rising, -1 falling, 0 not yet moved by the threshold
+    lo = np.full(n, np.nan)
+    hi = np.full(n, np.nan)
+    ext = np.full(n, np.nan)
+    for x in u.T:
+        ok = np.isfinite(x)
+        lo = np.where(ok & ~(lo <= x), x, lo)  # NaN-aware min/max of the undecided stretch
+        hi = np.where(ok & ~(hi >= x), x, hi)
+        start_up = ok & (direction == 0) & (x - lo >= amplitude)
+        start_down = ok & (direction == 0) & (hi - x >= amplitude) & ~start_up
+        up, down = ok & (direction > 0), ok & (direction < 0)
+        ext = np.where(up, np.fmax(ext, x), np.where(down, np.fmin(ext, x), ext))
+        flip_down = up & (ext - x >= amplitude)
+        flip_up = down & (x - ext >= amplitude)
+        count += flip_down | flip_up
+        direction = np.where(start_up | flip_up, 1.0, np.where(start_down | flip_down, -1.0, direction))
+        ext = np.where(start_up | start_down | flip_down | flip_up, x, ext)
+    return count
+
+
+def swing_counts(windows: np.ndarray, amplitude: float) -> np.ndarray:
+    """Reversals of the left and the right wrist per window: (N, T, 17, 4) -> (N, 2) int
+    (column 0 left, 1 right; :data:`UNKNOWN` where that wrist cannot be checked)."""
+    out = np.empty((len(windows), 2), dtype=int)
+    for k, side in enumerate(("left", "right")):
+        u, seen = sideways(windows, side)
+        out[:, k] = np.where(seen.mean(axis=1) >= MIN_WRIST_SEEN, reversals(u, amplitude), UNKNOWN)
+    return out
+
+
+def swing_arms(classes: Sequence[str]) -> np.ndarray:
+    """Per class the column of :func:`swing_counts` its swing check reads (0 left, 1 right), or
+    -1 for a class without a swing arm. (C,) int."""
+    col = {"left": 0, "right": 1}
+    return np.array([col.get(GESTURES[c].swing, -1) if c in GESTURES else -1 for c in classes])
+
+
+def allowed(counts: np.ndarray, arms: np.ndarray) -> np.ndarray:
+    """Which classes each window may vote for: (N, 2) counts and (C,) arms -> (N, C) bool. A
+    class without a swing arm is always allowed; one with it when its wrist reversed at least
+    :data:`SWING_REVERSALS` times or could not be checked."""
+    counts = np.asarray(counts)
+    per = np.where(arms[None, :] >= 0, counts[:, np.maximum(arms, 0)], SWING_REVERSALS)
+    return (per >= SWING_REVERSALS) | (per == UNKNOWN)

@@ -1,0 +1,94 @@
+"""The swing check (models/gesture/swing.py): a wave's hand goes side to side across the body;
+a knock, a push or a throw does not. Hand-built windows with known geometry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agribot.core.skeleton import Joint
+from agribot.gestures import GESTURES, GestureSpec, register_gesture
+from agribot.recognisers.gesture import FarHysteresis, LabelHysteresis
+from models.gesture.swing import UNKNOWN, allowed, reversals, swing_arms, swing_counts
+
+T = 10  # one 1 s window at 10 Hz
+
+
+def test_reversals_count_zig_zags_of_the_threshold_by_hand() -> None:
+    u = np.array([
+        [0, 0.3, 0, 0.3, 0, 0.3, 0, 0, 0, 0],  # across and back five times
+        [0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],  # one sweep: no reversal
+        [0, 0.5, 0.9, 0.5, 0, np.nan, np.nan, 0, 0, 0],  # up and back once, a gap skipped
+        [0, 0.05, 0, 0.05, 0, 0.05, 0, 0.05, 0, 0.05],  # jitter below the threshold
+    ])  # fmt: skip
+    assert reversals(u, 0.2).tolist() == [5, 0, 1, 0]
+
+
+def _window(hand: np.ndarray, facing_deg: float = 0.0, width: float = 0.4, side: str = "right") -> np.ndarray:
+    """A person 3 m ahead facing the robot (turned by ``facing_deg``), shoulders ``width`` apart;
+    the wrist of ``side`` at ``hand`` (T, 3) in her body frame (x towards the robot, y to her left, z up)."""
+    w = np.full((1, T, 17, 4), np.nan)
+    w[..., 3] = 0.0  # unseen, but for the shoulders and the one wrist placed below
+    c, s = math.cos(math.radians(facing_deg)), math.sin(math.radians(facing_deg))
+
+    def place(p: np.ndarray) -> np.ndarray:  # body frame -> robot frame (she faces -x of the robot)
+        x, y = -p[..., 0], -p[..., 1]
+        return np.stack([3.0 + c * x - s * y, s * x + c * y, p[..., 2]], -1)
+
+    w[0, :, Joint.LEFT_SHOULDER, :3] = place(np.array([0.0, width / 2, 1.4]))
+    w[0, :, Joint.RIGHT_SHOULDER, :3] = place(np.array([0.0, -width / 2, 1.4]))
+    wrist = Joint.RIGHT_WRIST if side == "right" else Joint.LEFT_WRIST
+    w[0, :, wrist, :3] = place(hand)
+    w[0, :, [Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, wrist], 3] = 1.0
+    return w
+
+
+def _swing(axis: int, amplitude: float, hz: float = 2.0, base: tuple = (0.1, -0.3, 1.7)) -> np.ndarray:
+    t = np.arange(T) / 10.0
+    hand = np.tile(np.array(base, dtype=float), (T, 1))
+    hand[:, axis] += amplitude * np.sin(2 * math.pi * hz * t + 0.3)
+    return hand
+
+
+@pytest.mark.parametrize("facing", [0.0, 60.0, -60.0])
+def test_a_wave_swings_and_a_knock_does_not_at_any_facing(facing: float) -> None:
+    """Side to side (her own y) at 2 Hz, +-0.12 m: >= 2 reversals of 0.25 shoulder widths; the
+    same motion towards the robot and back (a knock on a door, a push) has none."""
+    wave = swing_counts(_window(_swing(1, 0.12), facing), 0.25)
+    knock = swing_counts(_window(_swing(0, 0.12), facing), 0.25)
+    assert wave[0, 1] >= 2 and knock[0, 1] == 0
+    assert wave[0, 0] == UNKNOWN  # the left wrist was never placed: unseen, unchecked
+
+
+def test_the_threshold_is_in_shoulder_widths_so_a_child_waves_like_an_adult() -> None:
+    adult = swing_counts(_window(_swing(1, 0.12), width=0.40), 0.4)
+    child = swing_counts(_window(_swing(1, 0.072), width=0.24), 0.4)  # everything 0.6x
+    assert adult[0, 1] == child[0, 1] >= 2
+
+
+def test_only_swing_arm_gestures_are_checked_and_the_emergency_stop_never() -> None:
+    classes = ("left_hand_wave", "right_hand_wave", "both_hands_wave", "left_fist", "standing", "other")
+    arms = swing_arms(classes)
+    assert arms.tolist() == [0, 1, -1, -1, -1, -1]
+    counts = np.array([[0, 3], [UNKNOWN, 1]])  # left none / right 3; left unseen / right 1
+    assert allowed(counts, arms).tolist() == [[False, True, True, True, True, True],
+                                              [True, False, True, True, True, True]]  # fmt: skip
+
+
+def test_a_window_the_check_rules_out_votes_for_the_likeliest_non_command_class() -> None:
+    classes = ("right_hand_wave", "standing", "other")
+    hyst = LabelHysteresis(agree=2, far=FarHysteresis(far_agree=2), idle=(1, 2))
+    p = np.array([0.9, 0.02, 0.08])
+    no = np.array([False, True, True])
+    assert [hyst.step(p, 3.0, no) for _ in range(3)] == [None, 2, 2]  # "other", never the wave
+    yes = np.ones(3, dtype=bool)
+    assert [hyst.step(p, 3.0, yes) for _ in range(2)] == [2, 0]
+    assert classes[0] == "right_hand_wave"
+
+
+def test_a_gesture_names_left_right_or_no_swing_arm() -> None:
+    with pytest.raises(ValueError, match="swing must be"):
+        register_gesture(GestureSpec("toy_bad_swing", None, None, "bad", swing="up"))
+    assert "toy_bad_swing" not in GESTURES
