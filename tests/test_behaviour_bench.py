@@ -144,6 +144,16 @@ def _row(family: str, loading: tuple[int, int], attempts: int, obeyed: int, drop
                                 "identity_switches": 0}}}  # fmt: skip
 
 
+def test_steps_beyond_the_limit_are_totalled_and_told_apart_by_the_governor_rule() -> None:
+    a, b = _row("estop", (0, 0), 0, 0), _row("crossing", (0, 0), 0, 0)
+    a["intent"]["ride"] |= {"accel_steps": 3, "accel_steps_by": {"target lost": 2, "smoothed": 1}}
+    b["intent"]["ride"] |= {"accel_steps": 1, "accel_steps_by": {"smoothed": 1}}
+    by = {r["key"]: r for r in bb.aggregate([a, b], ["estop", "crossing"])}
+    assert by["accel_steps"]["cells"]["all"]["value"] == 4 and by["accel_steps"]["meets"] is False
+    assert by["accel_steps_smoothed"]["cells"]["all"]["value"] == 2
+    assert bb.step_causes([a, b]) == {"target lost": 2, "smoothed": 2}
+
+
 def test_aggregate_pools_ticks_and_attempts_over_runs_not_their_shares() -> None:
     rows = bb.aggregate([_row("estop", (10, 10), 2, 2, drops=1), _row("crossing", (0, 90), 8, 2)],
                         ["estop", "crossing"])  # fmt: skip
@@ -178,7 +188,9 @@ def test_a_two_trial_run_writes_json_with_every_figure_and_prints_the_table(two_
     keys = {f["key"] for f in res["figures"]}
     assert {"near_goal_loading", "far_goal_harvest", "wrong_near", "away_from_still", "standoff_loading_median",
             "wrong_commands", "false_commands_per_10min", "lock_drops_per_10h", "locked_splits",
-            "accel_reversals_per_s", "invariant_violations", "min_gap_m"} <= keys  # fmt: skip
+            "accel_reversals_per_s", "accel_steps", "accel_steps_smoothed", "invariant_violations",
+            "min_gap_m"} <= keys  # fmt: skip
+    assert "accel_steps_by" in res and all(isinstance(n, int) for n in res["accel_steps_by"].values())
     assert all(set(f["cells"]) == {"all", *bb.FAMILIES} for f in res["figures"])
     assert res["trials"][0]["intent"]["goal"]["near_goal_loading"]["n"] > 0  # harvest_cycles loads crates
     assert "split: tune" in printed and "near goal" in printed
