@@ -68,7 +68,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "104000-104209 were reported on (after that 103125 and 103149 were looked into, and 104000-104209's "
             "count of steps beyond the acceleration limit led to one more fix); eval seeds 105000-105209 were "
             "reported on, then 105036, 105138 and 105198 looked into (reversing at the stand-off) and the steps "
-            "beyond the limit fixed on tune seeds 0-59; eval seeds from 106000 were never used")  # fmt: skip
+            "beyond the limit fixed on tune seeds 0-59; eval seeds 106000-106209 were reported on, then their 9 "
+            "missed emergency stops looked into (they led to the overhead-wave rule); eval seeds from 107000 were "
+            "never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

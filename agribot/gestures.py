@@ -87,6 +87,9 @@ class GestureSpec:
     #: The arm ("left"/"right") whose wrist must swing side to side for a window to vote for this
     #: gesture (the swing check, :mod:`models.gesture.swing`); None: no such check.
     swing: str | None = None
+    #: Both hands raised, one waving: read by rule where the network cannot read the window (an
+    #: arm hidden behind someone: :func:`models.gesture.swing.overhead_wave`); the stop's gesture.
+    overhead: bool = False
 
 
 GESTURES: dict[str, GestureSpec] = {}
@@ -206,7 +209,7 @@ register_gesture(GestureSpec("right_fist", "return", _right(fist_hand),
                              "right forearm raised in front and held still (fist)",
                              hand_shape="fist", elbow_pole_right=(-0.5, -0.4, -1.0)))
 register_gesture(GestureSpec("both_hands_wave", "emergency_stop", _both(wave_hand),
-                             "both hands waved above the head"))
+                             "both hands waved above the head", overhead=True))
 register_gesture(GestureSpec("standing", None, None, "standing still, arms relaxed"))
 register_gesture(GestureSpec("walking", None, None, "walking, arms swinging"))
 #: The open-set class: any arm movement outside the vocabulary (throws, swipes, claps, pointing,

@@ -92,3 +92,51 @@ def test_a_gesture_names_left_right_or_no_swing_arm() -> None:
     with pytest.raises(ValueError, match="swing must be"):
         register_gesture(GestureSpec("toy_bad_swing", None, None, "bad", swing="up"))
     assert "toy_bad_swing" not in GESTURES
+
+
+def _overhead_window(up: tuple[bool, bool] = (True, True), swing: float = 0.12, hide: int = Joint.LEFT_ELBOW
+                     ) -> np.ndarray:  # fmt: skip
+    """A person 3.5 m ahead, both hands above the head (or down), the left one swinging sideways
+    by ``swing`` [m]; joint ``hide`` unseen (a colleague stands in front of it)."""
+    t = np.arange(T) / 10.0
+    w = np.full((1, T, 17, 4), np.nan)
+    w[..., 3] = 0.0
+    joints = {Joint.LEFT_SHOULDER: (3.5, 0.2, 1.45), Joint.RIGHT_SHOULDER: (3.5, -0.2, 1.45),
+              Joint.LEFT_ELBOW: (3.5, 0.3, 1.7), Joint.RIGHT_ELBOW: (3.5, -0.3, 1.7)}  # fmt: skip
+    for j, p in joints.items():
+        w[0, :, j, :3], w[0, :, j, 3] = p, 1.0
+    for k, (j, y) in enumerate(((Joint.LEFT_WRIST, 0.3), (Joint.RIGHT_WRIST, -0.3))):
+        z = 1.9 if up[k] else 0.9
+        w[0, :, j, 0], w[0, :, j, 2], w[0, :, j, 3] = 3.5, z, 1.0
+        w[0, :, j, 1] = y + (swing * np.sin(2 * math.pi * 2.0 * t) if k == 0 else 0.0)
+    w[0, :, hide, 3] = 0.0
+    w[0, :, hide, :3] = np.nan
+    return w
+
+
+def test_both_hands_up_and_waving_read_by_rule_with_an_elbow_hidden() -> None:
+    """The emergency stop of a bystander half hidden behind the locked worker (issue 14): the
+    network cannot read the window, the rule can; hands down, or up but still, are not it."""
+    from models.gesture.features import arms_readable
+    from models.gesture.swing import overhead_class, overhead_wave
+
+    wave = _overhead_window()
+    assert not arms_readable(wave)[0] and overhead_wave(wave)[0]
+    assert not overhead_wave(_overhead_window(up=(True, False)))[0]  # one hand down: not the stop
+    assert not overhead_wave(_overhead_window(swing=0.0))[0]  # both up, still: a stretch, not a wave
+    assert overhead_wave(_overhead_window(hide=Joint.RIGHT_SHOULDER))[0]
+    assert GESTURES[("left_hand_wave", "right_hand_wave", "both_hands_wave")[overhead_class(
+        ("left_hand_wave", "right_hand_wave", "both_hands_wave"))]].command == "emergency_stop"
+
+
+def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agreement() -> None:
+    from agribot.recognisers.gesture import NeuralGestureRecogniser
+
+    rec = NeuralGestureRecogniser(agree=4, far=FarHysteresis())
+    frames = np.concatenate([_overhead_window()[0]] * 3)  # 3 s of it, 10 Hz
+    labels = [None if e is None else e.label for e in (rec.update(1, 0.1 * i, f) for i, f in enumerate(frames))]
+    assert labels[:9] == [None] * 9  # no full window yet
+    assert set(labels[12:]) == {"both_hands_wave"}
+    still = np.concatenate([_overhead_window(swing=0.0)[0]] * 3)
+    rec.forget(1)
+    assert all(rec.update(1, 0.1 * i, f) is None for i, f in enumerate(still))  # unreadable, and no rule

@@ -41,7 +41,7 @@ from models.gesture.features import (
     window_features,
 )
 from models.gesture.lstm import GestureModel, load_model
-from models.gesture.swing import allowed, swing_arms, swing_counts
+from models.gesture.swing import allowed, overhead_class, overhead_wave, swing_arms, swing_counts
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
 HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
@@ -210,6 +210,7 @@ class NeuralGestureRecogniser:
         self._idle = idle_indices(self.classes)
         self._swing_arms = swing_arms(self.classes)
         self._swing_checked = self.far.swing_amplitude > 0.0 and bool((self._swing_arms >= 0).any())
+        self._overhead = overhead_class(self.classes)  # read by rule in windows the network cannot read
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
@@ -246,19 +247,26 @@ class NeuralGestureRecogniser:
         windows = np.stack([w for *_, w in due])
         readable = arms_readable(windows)
         distance = window_distance(windows)
+        overhead = np.zeros(len(due), dtype=bool)
+        if self._overhead is not None and not readable.all():
+            overhead[~readable] = overhead_wave(windows[~readable])
         swing_ok = None
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
             swing_ok = self._swing_gate(windows[readable], probs)
         k = 0
-        for (i, track, t, _), ok, dist in zip(due, readable, distance, strict=True):
-            if not ok:
+        for (i, track, t, _), ok, up, dist in zip(due, readable, overhead, distance, strict=True):
+            if not ok and not up:
                 self._reset(track)
                 track.last = out[i] = None
                 continue
-            track.probs.append(probs[k])
-            ok_classes = None if swing_ok is None else swing_ok[k]
-            k += 1
+            if ok:
+                track.probs.append(probs[k])
+                ok_classes = None if swing_ok is None else swing_ok[k]
+                k += 1
+            else:  # an arm hidden, both hands up and waving: the overhead class by rule, held as any label
+                track.probs.append(self._overhead_probs())
+                ok_classes = None
             recent = list(track.probs)[-self.smoothing:]
             p = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
             c = track.hysteresis.step(p, float(dist), ok_classes)
@@ -268,6 +276,13 @@ class NeuralGestureRecogniser:
             probs_w = dict(zip(self.classes, p.tolist(), strict=True))
             track.last = out[i] = Estimate(self.classes[c], float(p[c]), float(t), probs_w)
         return out
+
+    def _overhead_probs(self) -> np.ndarray:
+        """The class probabilities an :func:`~models.gesture.swing.overhead_wave` window stands
+        for: all on the overhead class (the emergency stop's both-hands wave)."""
+        p = np.zeros(len(self.classes))
+        p[self._overhead] = 1.0
+        return p
 
     def _swing_gate(self, windows: np.ndarray, probs: np.ndarray) -> np.ndarray | None:
         """(N, C) classes each readable window may vote for (the swing check), or None when the

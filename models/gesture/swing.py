@@ -141,3 +141,52 @@ def allowed(counts: np.ndarray, arms: np.ndarray) -> np.ndarray:
     counts = np.asarray(counts)
     per = np.where(arms[None, :] >= 0, counts[:, np.maximum(arms, 0)], SWING_REVERSALS)
     return (per >= SWING_REVERSALS) | (per == UNKNOWN)
+
+
+# ----------------------------------------------------------------------------- overhead wave
+
+OVERHEAD_SEEN = 0.6  # share of the window's samples both wrists must be seen raised in
+OVERHEAD_BELOW = 0.05  # [m] a wrist at most this far below the highest seen shoulder counts as raised
+OVERHEAD_SWING_M = 0.06  # [m] reversal threshold of a raised wrist's sideways motion in the view plane
+
+
+def overhead_wave(windows: np.ndarray) -> np.ndarray:
+    """Whether each window shows both hands raised and waving although an arm is partly hidden.
+
+    The network needs both shoulders and elbows (:func:`models.gesture.features.arms_readable`);
+    a bystander half hidden behind the locked worker shows one shoulder or one elbow, and his
+    emergency stop was never read (issue 14: 9 of 35 missed on one set of evaluation missions).
+    This rule reads such windows without them: both wrists seen at or above the highest seen
+    shoulder (less :data:`OVERHEAD_BELOW`) in at least :data:`OVERHEAD_SEEN` of the samples, and
+    one of them reversing its sideways motion -- horizontal, across the line of sight, so no
+    shoulder line is needed -- at least :data:`SWING_REVERSALS` times by :data:`OVERHEAD_SWING_M`.
+    (N, T, 17, 4) robot frame -> (N,) bool. Raising both hands is the emergency stop's own
+    movement (:attr:`agribot.gestures.GestureSpec.overhead`); nothing else of the vocabulary or
+    the library keeps both hands up and waves one sideways.
+    """
+    w = np.asarray(windows, dtype=np.float64)
+    sh = w[:, :, [Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER]]
+    sh_seen = (sh[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(sh[..., :3]).all(-1)
+    top = np.where(sh_seen, sh[..., 2], -np.inf).max(axis=-1)  # (N, T) highest seen shoulder [m]
+    wr = w[:, :, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST]]  # (N, T, 2, 4)
+    wr_seen = (wr[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wr[..., :3]).all(-1)
+    raised = wr_seen & (np.where(wr_seen, wr[..., 2], -np.inf) >= top[..., None] - OVERHEAD_BELOW)
+    both_up = (raised.all(axis=-1).mean(axis=1) >= OVERHEAD_SEEN)  # (N,)
+    if not both_up.any():
+        return both_up
+    xy = np.where(wr_seen[..., None], wr[..., :2], 0.0)
+    n = np.maximum(wr_seen.sum(axis=(1, 2)), 1)
+    centre = xy.sum(axis=(1, 2)) / n[:, None]  # (N, 2) where the hands are, robot frame
+    across = np.stack([-centre[:, 1], centre[:, 0]], -1) / np.maximum(np.hypot(*centre.T), 1e-6)[:, None]
+    swung = np.zeros(len(w), dtype=bool)
+    for k in range(2):
+        u = np.where(raised[:, :, k], wr[:, :, k, 0] * across[:, None, 0] + wr[:, :, k, 1] * across[:, None, 1], np.nan)
+        swung |= reversals(u, OVERHEAD_SWING_M) >= SWING_REVERSALS
+    return both_up & swung
+
+
+def overhead_class(classes: Sequence[str]) -> int | None:
+    """Index of the class read by :func:`overhead_wave` (the registered gesture with
+    ``overhead=True``), or None."""
+    found = [i for i, c in enumerate(classes) if c in GESTURES and GESTURES[c].overhead]
+    return found[0] if found else None
