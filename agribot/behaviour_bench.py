@@ -69,8 +69,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "count of steps beyond the acceleration limit led to one more fix); eval seeds 105000-105209 were "
             "reported on, then 105036, 105138 and 105198 looked into (reversing at the stand-off) and the steps "
             "beyond the limit fixed on tune seeds 0-59; eval seeds 106000-106209 were reported on, then their 9 "
-            "missed emergency stops looked into (they led to the overhead-wave rule); eval seeds from 107000 were "
-            "never used")  # fmt: skip
+            "missed emergency stops looked into (they led to the overhead-wave rule); eval seeds 107000-107209 were "
+            "reported on, then 4 missions of missed commands looked into (they led to the swing check's 1.5 s); "
+            "eval seeds from 108000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

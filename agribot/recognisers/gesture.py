@@ -7,9 +7,10 @@ the shipped LSTM (``models/weights/gesture.pt``, or ``RecogniserChoice.weights``
 
 Output labels are gesture-vocabulary names (``"left_hand_wave"``, ``"standing"``, ...).
 ``None`` means no opinion: less than a full window of history yet, no agreement of
-``agree`` windows yet (:class:`LabelHysteresis`), or a window in which a shoulder or elbow is missing too
-often to read a gesture (then no gesture can ever become a command). Wrists may be missing
-(a hand outside the image); the features flag them per sample.
+``agree`` windows yet (:class:`LabelHysteresis`), or a window in which a shoulder or elbow is
+missing too often to read a gesture (then no gesture can become a command -- but the
+emergency stop's both-hands wave, which a rule reads there: :func:`models.gesture.swing.overhead_wave`).
+Wrists may be missing (a hand outside the image); the features flag them per sample.
 
 Inference: :class:`models.gesture.lstm.StreamingClassifier` (onnxruntime, else
 TorchScript); :meth:`NeuralGestureRecogniser.update_many` batches the windows of every
@@ -41,10 +42,10 @@ from models.gesture.features import (
     window_features,
 )
 from models.gesture.lstm import GestureModel, load_model
-from models.gesture.swing import allowed, overhead_class, overhead_wave, swing_arms, swing_counts
+from models.gesture.swing import SWING_SAMPLES, allowed, overhead_class, overhead_wave, swing_arms, swing_counts
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
-HISTORY_S = 1.3  # ring buffer length [s]: the window plus slack for irregular frames
+HISTORY_S = 1.8  # ring buffer length [s]: the swing check's 1.5 s (the network's window is 1 s) plus slack
 SMOOTHING = 1  # windows averaged per estimate (measured by `agribot eval gesture`)
 AGREE = 4  # consecutive windows that must agree before the label changes (hysteresis)
 MAX_AGREE = 20  # the longest hysteresis [windows] (2 s)
@@ -202,6 +203,8 @@ class NeuralGestureRecogniser:
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         self.model: GestureModel = load_model(self.weights, known_classes=set(GESTURES))
         self.far = far or FarHysteresis.from_meta(self.model.meta)
+        if not 0.0 < self.far.agree_share <= 1.0:
+            raise ValueError(f"agree_share must be in (0, 1], got {self.far.agree_share}")
         for name, k in (("agree", agree), ("far_agree", self.far.far_agree),
                         ("very_far_agree", self.far.very_far_agree)):  # fmt: skip
             if not 1 <= k <= MAX_AGREE:
@@ -253,7 +256,8 @@ class NeuralGestureRecogniser:
         swing_ok = None
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
-            swing_ok = self._swing_gate(windows[readable], probs)
+            swing_ok = self._swing_gate([(track, t) for (_, track, t, _), ok in zip(due, readable, strict=True)
+                                         if ok], probs)  # fmt: skip
         k = 0
         for (i, track, t, _), ok, up, dist in zip(due, readable, overhead, distance, strict=True):
             if not ok and not up:
@@ -284,17 +288,18 @@ class NeuralGestureRecogniser:
         p[self._overhead] = 1.0
         return p
 
-    def _swing_gate(self, windows: np.ndarray, probs: np.ndarray) -> np.ndarray | None:
-        """(N, C) classes each readable window may vote for (the swing check), or None when the
-        check is off. Only windows whose top class has a swing arm are measured (the 10 Hz tick
-        does no work for the others)."""
+    def _swing_gate(self, due: Sequence[tuple[_Track, float]], probs: np.ndarray) -> np.ndarray | None:
+        """(N, C) classes each readable window (its track and time) may vote for (the swing
+        check over the last :data:`~models.gesture.swing.SWING_SAMPLES`), or None when the check
+        is off. Only windows whose top class has a swing arm are measured (the 10 Hz tick does no
+        work for the others)."""
         if not self._swing_checked:
             return None
         out = np.ones(probs.shape, dtype=bool)
         need = np.flatnonzero(self._swing_arms[np.argmax(probs, axis=1)] >= 0)
         if len(need):
-            counts = swing_counts(windows[need], self.far.swing_amplitude)
-            out[need] = allowed(counts, self._swing_arms)
+            longer = np.stack([self._window(*due[j], SWING_SAMPLES) for j in need])
+            out[need] = allowed(swing_counts(longer, self.far.swing_amplitude), self._swing_arms)
         return out
 
     @staticmethod
@@ -322,15 +327,14 @@ class NeuralGestureRecogniser:
         return track
 
     @staticmethod
-    def _window(track: _Track, t: float) -> np.ndarray:
-        """The (T, 17, 4) window ending at ``t``; frames already on the 10 Hz grid are used
-        as they are (the runtime's case), anything else is resampled."""
-        n = WINDOW_SAMPLES
+    def _window(track: _Track, t: float, n: int = WINDOW_SAMPLES) -> np.ndarray:
+        """The (n, 17, 4) window ending at ``t`` (default the network's T); frames already on
+        the 10 Hz grid are used as they are (the runtime's case), anything else is resampled."""
         # plain floats: np.allclose costs more than the comparison for ten numbers
         if len(track.times) >= n and all(abs(track.times[-n + k] - (t - (n - 1 - k) / RATE_HZ)) <= 1e-6
                                          for k in range(n)):  # fmt: skip
             return np.stack([track.frames[-n + k] for k in range(n)])
-        return resample_window(np.fromiter(track.times, float), np.stack(track.frames), t)
+        return resample_window(np.fromiter(track.times, float), np.stack(track.frames), t, n)
 
     def forget(self, track_id: int) -> None:
         """Drop the ring buffer of a track that ended."""

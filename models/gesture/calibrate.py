@@ -58,7 +58,7 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.swing import allowed, swing_arms, swing_counts
+from models.gesture.swing import SWING_SAMPLES, allowed, swing_arms, swing_counts
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
     OBEY_WITHIN_S,
@@ -110,7 +110,12 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     p = np.full((len(w), n_classes), np.nan)
     if ok.any():
         p[ok] = clf.many(window_features(w[ok]))
-    swings = {a: swing_counts(w, a) for a in SWING_GRID if a > 0.0}
+    # the swing check's longer windows, ending where each network window ends (unseen before the start)
+    lead = SWING_SAMPLES - T
+    padded = np.concatenate([np.full((lead, *frames.shape[1:]), np.nan), frames]) if lead > 0 else frames
+    padded[:max(lead, 0), :, 3] = 0.0
+    longer = np.stack([padded[i:i + SWING_SAMPLES] for i in range(len(w))])
+    swings = {a: swing_counts(longer, a) for a in SWING_GRID if a > 0.0}
     return Recorded(p, window_distance(w), label, onset, swings)
 
 

@@ -110,16 +110,16 @@ def check_window(window: np.ndarray) -> np.ndarray:
     return window
 
 
-def resample_window(times: np.ndarray, frames: np.ndarray, t_end: float) -> np.ndarray:
-    """The 1 s window ending at ``t_end`` [s], resampled to ``RATE_HZ``.
+def resample_window(times: np.ndarray, frames: np.ndarray, t_end: float, samples: int = WINDOW_SAMPLES) -> np.ndarray:
+    """The 1 s window (or ``samples`` samples) ending at ``t_end`` [s], resampled to ``RATE_HZ``.
 
     ``times`` (N,) increasing [s], ``frames`` (N, 17, 4). Each sample takes the linear blend of
     the two frames around it per joint (only the seen one, if one is missing); a sample
-    farther than ``MAX_GAP_S`` from both is missing. Returns (T, 17, 4).
+    farther than ``MAX_GAP_S`` from both is missing. Returns (T, 17, 4), T = ``samples``.
     """
     times = np.asarray(times, dtype=np.float64)
     frames = np.asarray(frames, dtype=np.float64)
-    T = WINDOW_SAMPLES
+    T = samples
     tau = t_end - (T - 1 - np.arange(T)) / RATE_HZ
     hi = np.clip(np.searchsorted(times, tau, side="left"), 0, len(times) - 1)
     lo = np.clip(hi - 1, 0, len(times) - 1)

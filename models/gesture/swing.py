@@ -5,9 +5,10 @@ were read by the network as the right-hand wave and fired ``navigate``, about on
 A wave differs from all of them in one plain, measurable way: the hand goes side to side
 across the body, and back, and across again. So a window may vote for a gesture whose
 :class:`agribot.gestures.GestureSpec` names a ``swing`` arm only when that arm's wrist
-reverses its sideways motion at least :data:`SWING_REVERSALS` times in the window, each
-swing at least ``amplitude`` shoulder widths (the threshold is calibrated on training
-subjects, :mod:`models.gesture.calibrate`; 0 switches the check off).
+reverses its sideways motion at least :data:`SWING_REVERSALS` times, each swing at least
+``amplitude`` shoulder widths, over the last :data:`SWING_WINDOW_S` of motion -- longer than
+the network's 1 s window, in which a slow wave shows one reversal only (the threshold is
+calibrated on training subjects, :mod:`models.gesture.calibrate`; 0 switches the check off).
 
 Geometry (robot frame, metres; :mod:`agribot.core.skeleton`): the sideways axis is the
 horizontal shoulder line, right shoulder -> left shoulder, averaged over the window (depth
@@ -35,6 +36,8 @@ from agribot.core.skeleton import Joint
 from agribot.gestures import GESTURES
 
 SWING_REVERSALS = 2  # reversals of the sideways motion a wave window must show (across, back, across)
+SWING_WINDOW_S = 1.5  # [s] the check looks at this much of the latest motion (a slow, 1 Hz wave shows 2 reversals)
+SWING_SAMPLES = round(SWING_WINDOW_S * 10.0)  # at the runtime's 10 Hz
 MIN_WRIST_SEEN = 0.5  # share of the window's samples the wrist must be seen in to be checked
 UNKNOWN = -1  # reversal count of a window whose wrist cannot be checked
 _MIN_CONFIDENCE = 0.5

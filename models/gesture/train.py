@@ -27,6 +27,7 @@ from torch import nn
 from agribot.gestures import GESTURES
 from models.gesture.features import FEATURE_NAMES, FEATURE_SETS
 from models.gesture.lstm import GestureLSTM, GestureModel, save_model
+from models.gesture.swing import SWING_WINDOW_S
 from models.gesture.synth import WindowSet, build_windows
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[1] / "weights" / "gesture.pt"
@@ -478,7 +479,8 @@ def _streaming_lines(meta: dict) -> list[str]:
             f"{c['chosen']['detection']:.3f} (budget {c['detection_budget']:g}"
             + (f", plus {c['very_far_budget']:g} for the very-far tier" if "very_far_budget" in c else "") + ")"
             + (f"; a window votes for a wave only when that wrist reversed its sideways motion at least twice "
-               f"by {s['swing_amplitude']:g} shoulder widths (swing check, `models/gesture/swing.py`; stage 3 "
+               f"by {s['swing_amplitude']:g} shoulder widths in the last {SWING_WINDOW_S:g} s (swing check, "
+               f"`models/gesture/swing.py`; stage 3 "
                f"chose it and the margin on synthetic false commands per 10 min plus real ones per minute: "
                f"{c['stage2']['synthetic_false_per_10_min']:.2f} + {c['stage2']['real_false_per_min']:.2f} -> "
                f"{c['chosen']['synthetic_false_per_10_min']:.2f} + {c['chosen']['real_false_per_min']:.2f})"
