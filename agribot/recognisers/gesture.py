@@ -257,7 +257,7 @@ class NeuralGestureRecogniser:
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
             swing_ok = self._swing_gate([(track, t) for (_, track, t, _), ok in zip(due, readable, strict=True)
-                                         if ok], probs)  # fmt: skip
+                                         if ok], probs) if self._swing_checked else None  # fmt: skip
         k = 0
         for (i, track, t, _), ok, up, dist in zip(due, readable, overhead, distance, strict=True):
             if not ok and not up:

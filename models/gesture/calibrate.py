@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -112,9 +112,9 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
         p[ok] = clf.many(window_features(w[ok]))
     # the swing check's longer windows, ending where each network window ends (unseen before the start)
     lead = SWING_SAMPLES - T
-    padded = np.concatenate([np.full((lead, *frames.shape[1:]), np.nan), frames]) if lead > 0 else frames
-    padded[:max(lead, 0), :, 3] = 0.0
-    longer = np.stack([padded[i:i + SWING_SAMPLES] for i in range(len(w))])
+    history = np.concatenate([np.full((lead, *frames.shape[1:]), np.nan), frames]) if lead > 0 else frames
+    history[:max(lead, 0), :, 3] = 0.0
+    longer = np.stack([history[i:i + SWING_SAMPLES] for i in range(len(w))])
     swings = {a: swing_counts(longer, a) for a in SWING_GRID if a > 0.0}
     return Recorded(p, window_distance(w), label, onset, swings)
 
@@ -160,8 +160,7 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        rec = _windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S)
-        out.append(Recorded(rec.probs, rec.distance, rec.label, rec.onset, rec.swings, real=True))
+        out.append(replace(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S), real=True))
     return out
 
 

@@ -54,7 +54,7 @@ SEED_002_TABLE_2 = {  # precision, recall, F1 as published (seed 002 Table 2)
     "LSTM": (0.912, 0.95, 0.90),
 }  # fmt: skip
 TARGET_MACRO_F1 = 0.95
-TARGET_FALSE_PER_10_MIN = 1.0
+TARGET_FALSE_PER_10_MIN = 0.5  # issue 15 (was 1.0 before it)
 
 
 #: The command gate used to count false commands: the mission ``command_gate`` defaults.
