@@ -125,8 +125,8 @@ def test_both_hands_up_and_waving_read_by_rule_with_an_elbow_hidden() -> None:
     assert not overhead_wave(_overhead_window(up=(True, False)))[0]  # one hand down: not the stop
     assert not overhead_wave(_overhead_window(swing=0.0))[0]  # both up, still: a stretch, not a wave
     assert overhead_wave(_overhead_window(hide=Joint.RIGHT_SHOULDER))[0]
-    assert GESTURES[("left_hand_wave", "right_hand_wave", "both_hands_wave")[overhead_class(
-        ("left_hand_wave", "right_hand_wave", "both_hands_wave"))]].command == "emergency_stop"
+    classes = ("left_hand_wave", "right_hand_wave", "both_hands_wave")
+    assert overhead_class(classes) == 2 and GESTURES[classes[2]].command == "emergency_stop"
 
 
 def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agreement() -> None:

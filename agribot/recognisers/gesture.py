@@ -113,15 +113,15 @@ class LabelHysteresis:
         self._tops.clear()
         self.stable = None
 
-    def step(self, p: np.ndarray | None, distance: float = 0.0, allowed: np.ndarray | None = None) -> int | None:
-        """``allowed``: (C,) bool, the classes this window may vote for (the swing check,
+    def step(self, p: np.ndarray | None, distance: float = 0.0, votable: np.ndarray | None = None) -> int | None:
+        """``votable``: (C,) bool, the classes this window may vote for (the swing check,
         :func:`models.gesture.swing.allowed`); a top class it rules out votes for the likeliest
         non-command class. None: every class."""
         if p is None:
             self.reset()
             return None
         top = int(np.argmax(p))
-        if allowed is not None and self.idle and not allowed[top]:
+        if votable is not None and self.idle and not votable[top]:
             top = max(self.idle, key=lambda i: p[i])  # a "wave" whose hand never swung: not a wave
         if self.idle and top not in self.idle:
             best_idle = max(self.idle, key=lambda i: p[i])

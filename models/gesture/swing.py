@@ -34,10 +34,11 @@ import numpy as np
 
 from agribot.core.skeleton import Joint
 from agribot.gestures import GESTURES
+from models.gesture.features import RATE_HZ
 
 SWING_REVERSALS = 2  # reversals of the sideways motion a wave window must show (across, back, across)
 SWING_WINDOW_S = 1.5  # [s] the check looks at this much of the latest motion (a slow, 1 Hz wave shows 2 reversals)
-SWING_SAMPLES = round(SWING_WINDOW_S * 10.0)  # at the runtime's 10 Hz
+SWING_SAMPLES = round(SWING_WINDOW_S * RATE_HZ)  # at the runtime's tick rate
 MIN_WRIST_SEEN = 0.5  # share of the window's samples the wrist must be seen in to be checked
 UNKNOWN = -1  # reversal count of a window whose wrist cannot be checked
 _MIN_CONFIDENCE = 0.5
