@@ -168,6 +168,23 @@ def test_smoother_ceiling_cuts_the_wanted_speed_before_smoothing() -> None:
     assert -0.2 - 1e-9 <= v <= 0.5
 
 
+def test_the_reversing_ceiling_does_not_cut_a_robot_still_driving_forward() -> None:
+    """She stops dead closer than the goal: the controller wants to back off (-0.3 m/s, the
+    reversing limit) while the robot still drives forward at 0.64 m/s. The ceiling for reversing
+    (0.3 m/s) is not the forward one (1 m/s): the robot brakes on its ramp within the limit, not
+    cut to 0.3 m/s in one tick (issue 14: a step of 3.4 m/s² on a tuning seed)."""
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    sm.v = sm.target = sm.wanted = 0.64
+    v, dt = 0.64, 0.1
+    for _ in range(15):
+        cmd, _ = sm.smooth(-0.3, 0.0, dt, ceiling=1.0, reverse_ceiling=0.3)
+        sm.sent(cmd, 0.0)
+        assert abs(cmd - v) / dt <= ROBOT.max_accel + 1e-9
+        v = cmd
+    assert v < 0.0  # ... and it does back off in the end, within the reversing ceiling
+    assert v >= -0.3 - 1e-9
+
+
 def test_intent_figures_by_hand() -> None:
     from agribot.mission import parse_mission
     from agribot.report.intent import goal_figures, ride_figures
@@ -258,3 +275,41 @@ def test_receding_allowance_rises_at_once_and_falls_at_the_deceleration_limit() 
     assert a.update(None, 0.1) == 0.0
     a.update(0.5, 0.1)
     assert a.update(math.nan, 0.1) == 0.0
+
+
+def test_the_loading_approach_is_planned_within_the_limit() -> None:
+    """She stands still, loading, 0.15 m beyond the loading gap; the robot drives 0.35 m/s towards her.
+    On the plan the stack hands the smoother (``plan_decel_share`` of the deceleration, the jerk
+    ramp's build-up allowed) every step stays within the limit and the robot still closes to the
+    loading gap (issue 14: on the governor's own envelope, jerk-free at the full limit, a ramp
+    10 cm from the stand-off was cut past the limit on evaluation seeds)."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    def approach() -> tuple[float, float]:
+        gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+        cfg = Smoothing()
+        sm = VelocitySmoother(cfg, ROBOT)
+        v, x, dt = 0.35, 0.15 + ROBOT.length / 2.0 + Safety().loading_gap, 0.1
+        sm.v = sm.target = sm.wanted = v
+        worst = 0.0
+        for _ in range(60):
+            people = [PersonGap(x, 0.0, loading_approach=True, followed=True)]
+            cmd, _ = sm.smooth(0.35, 0.0, dt, ceiling=gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk))
+            out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
+            sm.sent(out.v, 0.0)
+            worst = max(worst, abs(out.v - v) / dt)
+            v = out.v
+            x -= v * dt
+        return worst, x - ROBOT.length / 2.0
+
+    worst, gap = approach()
+    assert worst <= ROBOT.max_accel + 0.01
+    assert Safety().loading_gap - 0.01 <= gap <= Safety().loading_gap + 0.06
+    # the plan by hand, 0.09 m of room: a = 0.9 * 0.8 = 0.72, tau = 0.1 + 0.72 / (2 * 4) = 0.19 s,
+    # v = -a tau + sqrt((a tau)^2 + 2 a room) = 0.248 m/s (the governor's own envelope: 0.307)
+    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+    her = [PersonGap(0.09 + ROBOT.length / 2.0 + Safety().loading_gap, 0.0, loading_approach=True, followed=True)]
+    assert gov.speed_limit(1.0, her, 0.9, 4.0) == pytest.approx(0.2483, abs=1e-3)
+    assert gov.speed_limit(1.0, her) == pytest.approx(-0.08 + math.sqrt(0.08**2 + 2 * 0.8 * 0.09), abs=1e-6)

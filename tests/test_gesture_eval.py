@@ -115,5 +115,24 @@ def test_attempts_are_obeyed_only_when_the_command_fires_in_time() -> None:
     never = attempts_obeyed(rec, seed=0, attempts=1, gate=CommandGate(hold=10.0, emergency_hold=10.0))
     assert never["min"] == 0.0 and never["wrong_command"] == 0.0
     shipped = attempts_obeyed(rec, seed=0, attempts=2)
-    assert set(shipped) >= {"left_hand_wave", "both_hands_wave", "min", "wrong_command"}
-    assert shipped["min"] <= min(v for k, v in shipped.items() if k not in ("min", "wrong_command"))
+    assert set(shipped) >= {"left_hand_wave", "both_hands_wave", "min", "wrong_command", "in_view", "min_all"}
+    per_command = [v for k, v in shipped.items() if k not in ("min", "wrong_command", "in_view", "min_all")]
+    assert shipped["min"] <= min(v for v in per_command if np.isfinite(v))
+    assert 0.0 <= shipped["in_view"] <= 1.0
+
+
+def test_a_gesture_that_leaves_the_image_is_not_in_view() -> None:
+    """Standing 1 s with every arm joint seen, then a 2 s hold: in view while the wrists stay
+    seen; out of view when the gesture takes the left wrist out of the image (confidence 0, NaN)
+    for most of the hold; a wrist never seen standing does not count against the gesture."""
+    from models.gesture.evaluate import gesture_in_view
+
+    frames = np.zeros((40, 17, 4))
+    frames[..., 3] = 0.9
+    assert gesture_in_view(frames, onset=1.0, hold_s=2.0)
+    gone = frames.copy()
+    gone[18:, 9, :3], gone[18:, 9, 3] = np.nan, 0.0  # left wrist out of the image from 1.8 s
+    assert not gesture_in_view(gone, onset=1.0, hold_s=2.0)
+    never = gone.copy()
+    never[:, 9, :3], never[:, 9, 3] = np.nan, 0.0  # never seen, standing either
+    assert gesture_in_view(never, onset=1.0, hold_s=2.0)

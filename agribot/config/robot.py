@@ -291,6 +291,8 @@ class Smoothing(Strict):
     ceiling_lookahead: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.3  # [s] a falling governor ceiling is cut
     #   to where it will be this much later: the ramp starts braking in time instead of being cut past its limit
     ceiling_tau: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.2  # [s] low-pass of the ceiling's falling rate
+    plan_decel_share: Annotated[Finite, Field(gt=0.0, le=1.0)] = 0.9  # the governor's braking profiles as
+    #   ceilings at this share of their deceleration: a plan with margin, enforced at the full limit
 
 
 class Navigation(Strict):

@@ -249,30 +249,44 @@ class SafetyGovernor:
                 v, w = 0.0, 0.0
         return SafeCommand(v, w, tuple(why))
 
-    def _braking_speed(self, p: PersonGap, gap: float, limit: float) -> float:
-        """Braking envelope [m/s]: the speed from which the robot still stops (at max_accel, one
-        tick of latency) before the outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]."""
-        a, dt = self.robot.max_accel, self.tick
+    def _braking_speed(self, p: PersonGap, gap: float, limit: float, decel: float | None = None,
+                       build_up: float = 0.0) -> float:  # fmt: skip
+        """Braking envelope [m/s]: the speed from which the robot still stops (at ``decel``
+        [m/s²], default max_accel, after one tick of latency plus ``build_up`` [s]) before the
+        outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]: v tau + v² / (2 a) <= room."""
+        a, tau = self.robot.max_accel if decel is None else decel, self.tick + max(build_up, 0.0)
         room = max(gap - limit - (0.0 if p.loading_approach else self.safety.perception_margin), 0.0)
-        return -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * room)
+        return -a * tau + math.sqrt((a * tau) ** 2 + 2.0 * a * room)
 
-    def speed_limit(self, v: float, people: list[PersonGap]) -> float:
+    def speed_limit(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
+                    jerk: float = math.inf) -> float:  # fmt: skip
         """The fastest |v| [m/s] the people rules of :meth:`govern` let through for a command in
         ``v``'s direction: the near-people cap (:func:`near_cap`) and the braking envelope. The
         stack hands it to the velocity smoother as a ceiling, so the smoothed command already
         respects the envelope and the governor's cut (noisy with the perceived gaps) seldom acts.
-        Advisory only: :meth:`govern` still applies every rule itself."""
+        ``decel_share`` (0-1]: both profiles computed at that share of the deceleration they
+        assume -- a plan with margin (``Smoothing.plan_decel_share``): a robot that brakes along
+        the governor's own envelope brakes at exactly its limit, and a centimetre of gap noise
+        then cuts it past the limit. Advisory only: :meth:`govern` still applies every rule
+        itself, at the full deceleration. ``jerk`` [m/s³]: the rate at which the smoother builds
+        its deceleration; the envelope's plan then allows the build-up, a / (2 jerk) seconds at
+        the speed it brakes from (a robot on the jerk-free envelope 10 cm from the loading
+        stand-off cannot brake in time and is cut past its limit)."""
         s, r = self.safety, self.robot
         out = r.max_reverse if v < 0.0 else r.max_speed
-        if not (math.isfinite(v) and all(finite(p.x, p.y) for p in people)):
+        if not (math.isfinite(v) and math.isfinite(decel_share) and all(finite(p.x, p.y) for p in people)):
             return 0.0
+        k = min(max(decel_share, 1e-3), 1.0)
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if not moving_away(v, p.x, r.length):
                 out = min(out, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed),
-                                         profile_decel(p, r.max_accel)))
+                                         k * profile_decel(p, r.max_accel)))
             if v * p.x > 0.0:
-                out = min(out, self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap))
+                a = k * r.max_accel
+                build = a / (2.0 * jerk) if jerk > 0.0 and math.isfinite(jerk) else 0.0
+                out = min(out, self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap,
+                                                   a, build))  # fmt: skip
         return max(out, 0.0)
 
     def _refuse(self, v: float, w: float, pose: tuple[float, float, float], people: list[PersonGap],

@@ -26,7 +26,7 @@ smoother runs before it, never after.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from agribot.config.robot import Robot, Smoothing
 
@@ -59,6 +59,31 @@ def _step(target: float, value: float, rate: float, accel: float, decel: float, 
 
 
 @dataclass
+class FallingCeiling:
+    """One direction's governor ceiling [m/s] and how fast it falls (``fall`` [m/s²], low-passed;
+    0 while it holds or rises)."""
+
+    last: float = math.inf  # [m/s] the last tick's ceiling
+    fall: float = 0.0
+
+    def ahead(self, ceiling: float, dt: float, c: Smoothing) -> float:
+        """The ceiling [m/s] ``c.ceiling_lookahead`` seconds on at its (low-passed) falling rate.
+
+        A ceiling that falls -- someone walking into the robot's near radius, its braking envelope
+        closing -- is met by a ramp that needs ``max_accel / max_jerk`` to build its deceleration;
+        cut only to the ceiling of now, the ramp lags it and the ceiling then cuts the command
+        by more than the acceleration limit in one tick. Cutting to where the ceiling is heading
+        lets the ramp brake in time. A rising ceiling is used as it is."""
+        if not math.isfinite(ceiling):
+            self.last, self.fall = math.inf, 0.0
+            return math.inf
+        fall = max((self.last - ceiling) / dt, 0.0) if math.isfinite(self.last) else 0.0
+        self.fall += (fall - self.fall) * (dt / (c.ceiling_tau + dt) if c.ceiling_tau > 0.0 else 1.0)
+        self.last = ceiling
+        return max(ceiling - self.fall * c.ceiling_lookahead, 0.0)
+
+
+@dataclass
 class VelocitySmoother:
     """Smooths (v [m/s], w [rad/s]) commands at the tick rate ``dt`` [s]."""
 
@@ -73,8 +98,8 @@ class VelocitySmoother:
     _turn: float = 0.0  # sign of the last target change: +1 speeding up, -1 easing, 0 none yet
     _since_turn: float = math.inf  # [s] since the last target change
     _proposed: tuple[float, float] = (0.0, 0.0)  # the last smoothed command handed on
-    _ceiling: float = math.inf  # [m/s] the last tick's governor ceiling
-    ceiling_fall: float = 0.0  # [m/s²] how fast the ceiling falls (low-passed; 0 while it holds or rises)
+    forward: FallingCeiling = field(default_factory=FallingCeiling)  # the ceiling driving forward
+    reverse: FallingCeiling = field(default_factory=FallingCeiling)  # ... and reversing
 
     def _target(self, v: float, dt: float) -> float:
         """Stages 1-3: the speed [m/s] to ramp to for wanted speed ``v`` [m/s]."""
@@ -96,49 +121,39 @@ class VelocitySmoother:
         self.target = self.wanted
         return self.target
 
-    def smooth(self, v: float, w: float, dt: float, ceiling: float = math.inf) -> tuple[float, float]:
+    def smooth(self, v: float, w: float, dt: float, ceiling: float = math.inf,
+               reverse_ceiling: float | None = None) -> tuple[float, float]:  # fmt: skip
         """The command to hand the governor for a desired (v, w) after ``dt`` [s].
 
-        ``ceiling`` [m/s]: the most |v| the governor will let through now
-        (:meth:`agribot.control.safety.SafetyGovernor.speed_limit`); the wanted speed is cut to it
-        *before* smoothing, so a cap that moves with noisy perceived gaps is smoothed too, and the
-        smoothed speed never exceeds it (the governor then has nothing to cut)."""
+        ``ceiling`` [m/s]: the most |v| the governor will let through now driving forward
+        (:meth:`agribot.control.safety.SafetyGovernor.speed_limit`), ``reverse_ceiling`` reversing
+        (None: the same). The wanted speed is cut to its direction's ceiling *before* smoothing,
+        so a cap that moves with noisy perceived gaps is smoothed too, and the smoothed speed
+        never exceeds the ceiling of the direction it is in (the governor then has nothing to
+        cut). The two differ: a robot still driving forward while the controller already wants
+        to back off brakes on its ramp instead of being cut to the reversing limit."""
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
         r, c = self.robot, self.cfg
-        ahead = self._ceiling_ahead(ceiling, dt)
-        if abs(v) > ahead:
-            v = math.copysign(max(ahead, 0.0), v)
+        back = ceiling if reverse_ceiling is None else reverse_ceiling
+        ahead = (self.forward.ahead(ceiling, dt, c), self.reverse.ahead(back, dt, c))
+        lim = ahead[1] if v < 0.0 else ahead[0]
+        if abs(v) > lim:
+            v = math.copysign(max(lim, 0.0), v)
         if abs(v) < c.deadband:
             v = 0.0
         target = self._target(v, dt)
         decel = c.max_decel if c.max_decel is not None else r.max_accel
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
-        if math.isfinite(ceiling) and abs(sv) > ceiling:  # the filter lags a falling ceiling: follow it
-            sv = math.copysign(max(ceiling, 0.0), sv)
+        now = back if sv < 0.0 else ceiling
+        if math.isfinite(now) and abs(sv) > now:  # the filter lags a falling ceiling: follow it
+            sv = math.copysign(max(now, 0.0), sv)
             # The cut is the ceiling's, not a slope the ramp chose: keep at most the deceleration
             # limit as the ramp's rate, so it does not carry the cut on past the ceiling.
             self.a = max(min((sv - self.v) / dt, decel), -decel)
         sw, self.alpha = _step(w, self.w, self.alpha, r.max_yaw_accel, r.max_yaw_accel, c.max_yaw_jerk, dt)
         self._proposed = (sv, sw)
         return sv, sw
-
-    def _ceiling_ahead(self, ceiling: float, dt: float) -> float:
-        """The ceiling [m/s] ``cfg.ceiling_lookahead`` seconds on at its (low-passed) falling rate.
-
-        A ceiling that falls -- someone walking into the robot's near radius, its braking envelope
-        closing -- is met by a ramp that needs ``max_accel / max_jerk`` to build its deceleration;
-        cut only to the ceiling of now, the ramp lags it and the ceiling then cuts the command
-        by more than the acceleration limit in one tick. Cutting to where the ceiling is heading
-        lets the ramp brake in time. A rising ceiling is used as it is."""
-        c = self.cfg
-        if not math.isfinite(ceiling):
-            self._ceiling, self.ceiling_fall = math.inf, 0.0
-            return math.inf
-        fall = max((self._ceiling - ceiling) / dt, 0.0) if math.isfinite(self._ceiling) else 0.0
-        self.ceiling_fall += (fall - self.ceiling_fall) * (dt / (c.ceiling_tau + dt) if c.ceiling_tau > 0.0 else 1.0)
-        self._ceiling = ceiling
-        return max(ceiling - self.ceiling_fall * c.ceiling_lookahead, 0.0)
 
     def sent(self, v: float, w: float) -> None:
         """The governed command (v, w) that went to the actuator: the smoother continues from

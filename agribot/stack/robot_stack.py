@@ -419,7 +419,9 @@ class RobotStack:
         followed = next((p for p in people if p.track_id == locked), None)
         receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
-        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(v, gaps))
+        plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
+        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(1.0, gaps, *plan),
+                                    reverse_ceiling=self.governor.speed_limit(-1.0, gaps, *plan))  # fmt: skip
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,

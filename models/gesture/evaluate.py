@@ -159,14 +159,40 @@ TARGET_OBEYED = 0.95
 TARGET_OBEYED_TURNED = 0.85  # facing ±45° away
 
 
+ARM_JOINTS = (7, 8, 9, 10)  # COCO-17 elbows and wrists
+
+
+def gesture_in_view(frames: np.ndarray, onset: float, hold_s: float) -> bool:
+    """Whether the camera saw the gesture: every elbow and wrist seen on most frames before its
+    ``onset`` [s] (standing) is seen on at least half the frames of its hold (``hold_s`` [s], from
+    0.3 s after the onset), not carried out of the image by the gesture itself (a hand raised
+    above a camera pitched down). (T, 17, 4) frames at 10 Hz. A lens that cannot see the hand
+    measures the lens, not the recogniser (as the behaviour benchmark's camera draw)."""
+    start = round(onset * 10)
+    lead, hold = frames[:start], frames[start + 3:start + 3 + round(hold_s * 10)]
+    if len(lead) == 0 or len(hold) == 0:
+        return True
+
+    def seen(f: np.ndarray) -> np.ndarray:
+        arms = f[:, list(ARM_JOINTS)]
+        return ((arms[..., 3] >= 0.5) & np.isfinite(arms[..., :3]).all(-1)).mean(axis=0)
+
+    was = seen(lead) >= 0.5
+    return bool((seen(hold)[was] >= 0.5).all())
+
+
 def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: int = 40,
                     facing_deg: float = 0.0, gate: CommandGate | None = None,
                     n_subjects: int = 20) -> dict[str, float]:  # fmt: skip
     """Share of command attempts obeyed within :data:`OBEY_WITHIN_S` of their start, per command
-    class: held-out (test-split) people hold each gesture :data:`ATTEMPT_HOLD_S`, facing the
-    robot turned by ``facing_deg`` (alternately to either side), at the default sensor;
-    ``wrong_command``: share of attempts on which another command fires. Random streams
-    ``[seed, 2, 12, class, k]`` (apart from :func:`command_detection`'s)."""
+    class, over the attempts whose gesture the camera saw (:func:`gesture_in_view`): held-out
+    (test-split) people hold each gesture :data:`ATTEMPT_HOLD_S`, facing the robot turned by
+    ``facing_deg`` (alternately to either side), at the default sensor (1.7 m, pitched 20° down:
+    a hand raised near it leaves the image). ``min``: the lowest command; ``wrong_command``:
+    share of attempts on which another command fires; ``in_view``: the share of attempts whose
+    gesture was in view; ``min_all``: the lowest command over all attempts, the ones out of view
+    counted as missed. Random streams ``[seed, 2, 12, class, k]`` (apart from
+    :func:`command_detection`'s)."""
     from models.gesture.synth import SPLIT_STREAMS, command_attempt
 
     gate = gate or CommandGate()
@@ -174,11 +200,12 @@ def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: in
     stream = SPLIT_STREAMS["test"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     out: dict[str, float] = {}
-    wrong = n = 0
+    every: list[float] = []
+    wrong = n = seen_n = 0
     for ci, label in enumerate(recogniser.classes):
         if label not in cmap:
             continue
-        hits = 0
+        hits = hits_seen = seen = 0
         for k in range(attempts):
             facing = facing_deg if k % 2 == 0 else -facing_deg
             frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 12, ci, k]), subjects,
@@ -188,12 +215,20 @@ def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: in
             ests = [recogniser.update(tid, float(t), f) for t, f in zip(times, frames, strict=True)]
             recogniser.forget(tid)
             fired = count_commands(ests, list(times), cmap, gate)
-            hits += any(g == label and t - onset <= OBEY_WITHIN_S + 1e-9 for t, g in fired)
+            hit = any(g == label and t - onset <= OBEY_WITHIN_S + 1e-9 for t, g in fired)
+            in_view = gesture_in_view(frames, onset, ATTEMPT_HOLD_S)
+            hits += hit
+            seen += in_view
+            hits_seen += hit and in_view
             wrong += any(g != label for _, g in fired)
             n += 1
-        out[label] = hits / attempts
-    out["min"] = min((v for c, v in out.items() if c in cmap), default=float("nan"))
+        seen_n += seen
+        out[label] = hits_seen / seen if seen else float("nan")
+        every.append(hits / attempts)
+    out["min"] = min((v for c, v in out.items() if c in cmap and np.isfinite(v)), default=float("nan"))
     out["wrong_command"] = wrong / max(n, 1)
+    out["in_view"] = seen_n / max(n, 1)
+    out["min_all"] = min(every, default=float("nan"))
     return out
 
 
@@ -449,7 +484,7 @@ def attempts_table(con: Console, rec: NeuralGestureRecogniser, seed: int, attemp
     """Print and return :func:`attempts_obeyed` at each facing angle [deg]."""
     out: dict[str, object] = {}
     table = Table(title=f"Command attempts obeyed within {OBEY_WITHIN_S:g} s (held-out people, gesture held "
-                        f"{ATTEMPT_HOLD_S:g} s, {attempts} attempts per command)")  # fmt: skip
+                        f"{ATTEMPT_HOLD_S:g} s, {attempts} attempts per command; shares of those in view)")  # fmt: skip
     rows = {f: attempts_obeyed(rec, seed, attempts, f, gate) for f in facings}
     table.add_column("command gesture")
     for f in facings:
@@ -460,7 +495,9 @@ def attempts_table(con: Console, rec: NeuralGestureRecogniser, seed: int, attemp
     for f, r in rows.items():
         target = TARGET_OBEYED if abs(f) < 1e-9 else TARGET_OBEYED_TURNED
         con.print(f"facing {f:g}°: every command >= {target} -> {'meets' if r['min'] >= target else 'MISSES'} "
-                  f"(lowest {r['min']:.3f}); wrong commands {r['wrong_command']:.3f} of attempts (target <= 0.01)")
+                  f"(lowest {r['min']:.3f} of the attempts in view); wrong commands {r['wrong_command']:.3f} of "
+                  f"attempts (target <= 0.01); {r['in_view']:.2f} of attempts had the gesture in the image "
+                  f"(lowest over all attempts, those out of view missed: {r['min_all']:.3f})")  # fmt: skip
         out[f"{f:g}"] = r
     return out
 

@@ -437,9 +437,14 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         att = metrics.get("attempts_obeyed_3s", {})
         real = metrics.get("real_people", {})
         if att:
-            lines += ["- Command attempts (held 2 s, held-out people) obeyed within 3 s: lowest command "
+            lines += ["- Command attempts (held 2 s, held-out people, default camera) obeyed within 3 s, of the "
+                      "attempts whose gesture was in the image: lowest command "
                       + ", ".join(f"{r['min']} facing {f}°" for f, r in att.items())  # type: ignore[union-attr]
-                      + " (targets 0.95 facing the robot, 0.85 at ±45°)."]  # fmt: skip
+                      + " (targets 0.95 facing the robot, 0.85 at ±45°); in view "
+                      + ", ".join(f"{r.get('in_view', 1.0)}" for r in att.values())  # type: ignore[union-attr]
+                      + " of attempts; lowest over all attempts "
+                      + ", ".join(f"{r.get('min_all', r['min'])}" for r in att.values())  # type: ignore[union-attr]
+                      + "."]  # fmt: skip
         if real:
             lines += [f"- Real people (evaluation only: UTD-MHAD s6-s8, UTKinect; 3 m ahead, facing the robot): "
                       f"commands fired {real['commands_fired']} (target 0.90); false commands per minute of "
