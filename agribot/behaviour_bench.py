@@ -675,7 +675,7 @@ def figures(commands: Iterable[str]) -> list[Figure]:
                lambda r: ride(r)["accel_reversals_per_s"], ("<=", 0.5), 2),
         Figure("accel_steps", "steps beyond the acceleration limit (following)", "total",
                lambda r: ride(r).get("accel_steps"), ("==", 0), 0),
-        Figure("accel_steps_smoothed", "  of them the smoother's own (no governor cut)", "total",
+        Figure("accel_steps_smoothed", "  of them the smoother's own ramp (no governor cut or ceiling)", "total",
                lambda r: ride(r).get("accel_steps_by", {}).get("smoothed", 0) if "accel_steps" in ride(r) else None,
                None, 0),
         Figure("rms_jerk", "RMS jerk [m/s³]", "mean", lambda r: ride(r)["rms_jerk"], None, 2),
@@ -823,7 +823,8 @@ def main(argv: list[str]) -> int:
                   "Wilson interval; per-run figures: mean ± 1.96 s/√n; rates: Garwood Poisson interval")
     causes = step_causes(ok)
     if causes:
-        console.print("steps beyond the acceleration limit by cause (the governor's rule that tick): "
+        console.print("steps beyond the acceleration limit by cause (the governor's rule that tick, else the "
+                      "ceiling that cut the smoothed command, else the smoother's own ramp): "
                       + "; ".join(f"{k} {n}" for k, n in causes.items()))
     for c in crashes:
         console.print(f"[bold red]crashed[/] {c['key']}: {c['error']}")

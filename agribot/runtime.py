@@ -144,7 +144,8 @@ class MissionRunner:
         out = self.stack.step(frame)
         clock.lap("stack")  # the stack's own stages are in out.times
         safe = out.command
-        self.recorder.tick(out.snapshot, out.mode, out.goal, list(out.decisions), out.locked, safe, self.tracker)
+        self.recorder.tick(out.snapshot, out.mode, out.goal, list(out.decisions), out.locked, safe, self.tracker,
+                           out.ceiling_cut)  # fmt: skip
         self.recorder.nav_start = self.stack.nav_start
         broken = self.monitor.check(t, out.mode, list(out.decisions), safe, list(out.gaps), out.locked_before,
                                     out.follow_target_lost, self.recorder.series.clearance[-1],

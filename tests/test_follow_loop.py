@@ -313,3 +313,26 @@ def test_the_loading_approach_is_planned_within_the_limit() -> None:
     her = [PersonGap(0.09 + ROBOT.length / 2.0 + Safety().loading_gap, 0.0, loading_approach=True, followed=True)]
     assert gov.speed_limit(1.0, her, 0.9, 4.0) == pytest.approx(0.2483, abs=1e-3)
     assert gov.speed_limit(1.0, her) == pytest.approx(-0.08 + math.sqrt(0.08**2 + 2 * 0.8 * 0.09), abs=1e-6)
+
+
+def test_the_ride_figures_can_name_the_ceiling_behind_a_step() -> None:
+    """The smoother flags a tick whose command the ceiling cut below its ramp, and the governor
+    names the rule that set that ceiling: the near-people cap for someone inside the near
+    radius, the braking envelope for the loading approach, nothing for an empty road."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+    front = ROBOT.length / 2.0
+    assert gov.limiting(1.0, [])[1] == ""
+    assert gov.limiting(1.0, [PersonGap(front + 1.0, 0.0)]) == (pytest.approx(Safety().near_speed), "near-people cap")
+    her = [PersonGap(front + Safety().loading_gap + 0.05, 0.0, loading_approach=True, followed=True, receding=0.0)]
+    assert gov.limiting(1.0, her)[1] == "braking envelope"
+    assert gov.limiting(math.nan, her) == (0.0, "refused")
+    sm = VelocitySmoother(Smoothing(), ROBOT)
+    sm.v = sm.target = sm.wanted = 0.6
+    sm.smooth(0.6, 0.0, 0.1, ceiling=0.6)
+    assert not sm.cut
+    sm.smooth(0.6, 0.0, 0.1, ceiling=0.2)  # someone first seen inside the radius: the cap holds at once
+    assert sm.cut

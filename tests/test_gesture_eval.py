@@ -122,9 +122,9 @@ def test_attempts_are_obeyed_only_when_the_command_fires_in_time() -> None:
 
 
 def test_a_gesture_that_leaves_the_image_is_not_in_view() -> None:
-    """Standing 1 s with every arm joint seen, then a 2 s hold: in view while the wrists stay
-    seen; out of view when the gesture takes the left wrist out of the image (confidence 0, NaN)
-    for most of the hold; a wrist never seen standing does not count against the gesture."""
+    """Standing 1 s, then a 2 s hold: in view while every arm joint stays in the image; out of
+    view when the gesture takes the left wrist out of the image (NaN) for most of the hold; a
+    wrist hidden behind the body (seen, at low confidence) is still in view."""
     from models.gesture.evaluate import gesture_in_view
 
     frames = np.zeros((40, 17, 4))
@@ -133,6 +133,6 @@ def test_a_gesture_that_leaves_the_image_is_not_in_view() -> None:
     gone = frames.copy()
     gone[18:, 9, :3], gone[18:, 9, 3] = np.nan, 0.0  # left wrist out of the image from 1.8 s
     assert not gesture_in_view(gone, onset=1.0, hold_s=2.0)
-    never = gone.copy()
-    never[:, 9, :3], never[:, 9, 3] = np.nan, 0.0  # never seen, standing either
-    assert gesture_in_view(never, onset=1.0, hold_s=2.0)
+    hidden = frames.copy()
+    hidden[:, 9, 3] = 0.2  # self-occluded: a position at low confidence
+    assert gesture_in_view(hidden, onset=1.0, hold_s=2.0)

@@ -272,22 +272,31 @@ class SafetyGovernor:
         its deceleration; the envelope's plan then allows the build-up, a / (2 jerk) seconds at
         the speed it brakes from (a robot on the jerk-free envelope 10 cm from the loading
         stand-off cannot brake in time and is cut past its limit)."""
+        return self.limiting(v, people, decel_share, jerk)[0]
+
+    def limiting(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
+                 jerk: float = math.inf) -> tuple[float, str]:  # fmt: skip
+        """:meth:`speed_limit` [m/s] and the rule that sets it: ``"near-people cap"``,
+        ``"braking envelope"``, ``"refused"`` (a non-finite input: 0) or ``""`` (the robot's own
+        speed limit)."""
         s, r = self.safety, self.robot
-        out = r.max_reverse if v < 0.0 else r.max_speed
+        out, why = (r.max_reverse if v < 0.0 else r.max_speed), ""
         if not (math.isfinite(v) and math.isfinite(decel_share) and all(finite(p.x, p.y) for p in people)):
-            return 0.0
+            return 0.0, "refused"
         k = min(max(decel_share, 1e-3), 1.0)
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if not moving_away(v, p.x, r.length):
-                out = min(out, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed),
-                                         k * profile_decel(p, r.max_accel)))
+                cap = near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), k * profile_decel(p, r.max_accel))
+                if cap < out:
+                    out, why = cap, "near-people cap"
             if v * p.x > 0.0:
                 a = k * r.max_accel
                 build = a / (2.0 * jerk) if jerk > 0.0 and math.isfinite(jerk) else 0.0
-                out = min(out, self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap,
-                                                   a, build))  # fmt: skip
-        return max(out, 0.0)
+                brake = self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap, a, build)
+                if brake < out:
+                    out, why = brake, "braking envelope"
+        return max(out, 0.0), why
 
     def _refuse(self, v: float, w: float, pose: tuple[float, float, float], people: list[PersonGap],
                 perception_age: float) -> str | None:  # fmt: skip

@@ -100,6 +100,7 @@ class VelocitySmoother:
     _proposed: tuple[float, float] = (0.0, 0.0)  # the last smoothed command handed on
     forward: FallingCeiling = field(default_factory=FallingCeiling)  # the ceiling driving forward
     reverse: FallingCeiling = field(default_factory=FallingCeiling)  # ... and reversing
+    cut: bool = False  # this tick's command was cut to the ceiling below where the ramp would have gone
 
     def _target(self, v: float, dt: float) -> float:
         """Stages 1-3: the speed [m/s] to ramp to for wanted speed ``v`` [m/s]."""
@@ -146,7 +147,8 @@ class VelocitySmoother:
         decel = c.max_decel if c.max_decel is not None else r.max_accel
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         now = back if sv < 0.0 else ceiling
-        if math.isfinite(now) and abs(sv) > now:  # the filter lags a falling ceiling: follow it
+        self.cut = math.isfinite(now) and abs(sv) > now
+        if self.cut:  # the filter lags a falling ceiling: follow it
             sv = math.copysign(max(now, 0.0), sv)
             # The cut is the ceiling's, not a slope the ramp chose: keep at most the deceleration
             # limit as the ramp's rate, so it does not carry the cut on past the ceiling.

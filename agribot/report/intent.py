@@ -21,7 +21,9 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
   ``accel_steps``: ticks whose speed step exceeds the acceleration limit (by more than
   ``STEP_TOLERANCE``), and ``accel_steps_by``: the same by cause -- the safety governor's rule
   that cut the command on that tick (numbers stripped: "target lost", "gap # m: approach
-  limited to # m", ...), or ``"smoothed"`` when the governor let the smoother's command through;
+  limited to # m", ...), else the governor ceiling that cut the smoothed command below its
+  ramp ("ceiling: near-people cap", "ceiling: near-people cap, someone newly inside the near
+  radius", "ceiling: braking envelope"), or ``"smoothed"`` for the smoother's own ramp;
 - gestures: every true command gesture the robot was meant to obey (a lock while nobody is
   locked, any other command from the locked worker, anyone's emergency stop; none while the
   stop is latched):
@@ -123,7 +125,7 @@ def goal_figures(rec: Recorder) -> dict[str, Any]:
 
 def rule_kind(rule: str) -> str:
     """The kind of a governor rule, its numbers stripped ("gap 0.39 m: ..." -> "gap # m: ...");
-    ``"smoothed"`` for no rule (the smoother's own command went through)."""
+    ``"smoothed"`` for no rule (the smoother's own ramp went through)."""
     return re.sub(r"-?\d+(\.\d+)?", "#", rule) if rule else "smoothed"
 
 

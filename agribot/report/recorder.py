@@ -47,7 +47,8 @@ class Series:
     clearance: list[float] = field(default_factory=list)  # robot outline -> nearest solid box [m]
     workers: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     followed: list[str] = field(default_factory=list)  # who the locked track saw while following ("" else)
-    governed: list[str] = field(default_factory=list)  # the governor's first rule that changed the command ("" none)
+    governed: list[str] = field(default_factory=list)  # the governor's first rule that changed the command, else
+    #   the ceiling that cut the smoothed one ("ceiling: ..."), else ""
 
 
 SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
@@ -91,7 +92,7 @@ class Recorder:
         return self.mission.workers[tr.person].id
 
     def tick(self, snap: Snapshot, mode: Mode, goal: Goal, decisions: list[Decision],
-             locked: int | None, safe: SafeCommand, tracker: PersonTracker) -> None:  # fmt: skip
+             locked: int | None, safe: SafeCommand, tracker: PersonTracker, ceiling_cut: str = "") -> None:  # fmt: skip
         """Record the tick at ``snap.t`` (before the simulator steps): who really gave the
         commands obeyed, identity switches and splits, the true gaps and collisions, the series."""
         s, truth, m = self.series, self.sim.truth, self.mission
@@ -136,7 +137,7 @@ class Recorder:
         s.activity_seen.append(snap.locked_activity or "")
         s.min_gap.append(min(gaps) if gaps else math.inf)
         s.clearance.append(clearance)
-        s.governed.append(safe.interventions[0] if safe.interventions else "")
+        s.governed.append(safe.interventions[0] if safe.interventions else ceiling_cut)
 
     def count_commands(self, t: float, decisions: list[Decision], tracker: PersonTracker) -> None:
         """Who really made each obeyed gesture: the latency from its true onset [s], and the

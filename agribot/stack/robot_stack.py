@@ -16,7 +16,7 @@ from agribot.commands import CommandGateFilter
 from agribot.config.robot import Camera
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor
+from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, outline_distance
 from agribot.control.smoother import VelocitySmoother
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
 from agribot.core.geodesy import LocalFrame
@@ -90,7 +90,9 @@ class StackOutput:
     ``follow_target_lost`` following with no fresh target; ``distance`` [m] to the locked track;
     ``detections`` one view per detection (with image or detection input); ``snapshot`` the
     blackboard snapshot the tree read; ``pose`` the pose estimate used; ``times`` wall-clock
-    seconds per stage (:data:`STAGES`; empty unless the stack profiles).
+    seconds per stage (:data:`STAGES`; empty unless the stack profiles); ``ceiling_cut`` the
+    governor rule whose ceiling cut the smoothed command below its ramp this tick (""
+    none; :meth:`RobotStack.ceiling_cut`), which tells a ride step's cause.
     """
 
     t: float
@@ -111,6 +113,7 @@ class StackOutput:
     snapshot: Snapshot
     pose: PoseEstimate
     times: dict[str, float] = field(default_factory=dict)
+    ceiling_cut: str = ""
 
 
 class _StageClock:
@@ -190,6 +193,7 @@ class RobotStack:
                                 self.planner.clearance)  # fmt: skip
         self.smoother = VelocitySmoother(c.smoothing, c.robot)
         self._receding = RecedingAllowance(c.robot.max_accel)  # the followed worker's, for the near cap
+        self._last_gaps: list[PersonGap] = []  # last tick's, to tell who is newly near on a ceiling cut
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
         local = LocalFrame(c.world.origin.lat, c.world.origin.lon)
@@ -422,6 +426,8 @@ class RobotStack:
         plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
         v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(1.0, gaps, *plan),
                                     reverse_ceiling=self.governor.speed_limit(-1.0, gaps, *plan))  # fmt: skip
+        cut = self.ceiling_cut(v, gaps) if self.smoother.cut else ""
+        self._last_gaps = gaps
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
         safe = self.governor.govern(v, w, pose=snap.pose, people=gaps, perception_age=snap.perception_age,
@@ -438,7 +444,24 @@ class RobotStack:
                            locked_before=locked_before, commands=tuple(commands), decisions=tuple(decisions),
                            people=tuple(people), gaps=tuple(gaps), follow_target_lost=lost, distance=dist,
                            detections=tuple(views), snapshot=snap, pose=pose,
-                           times=dict(clock.laps) if clock.enabled else {})  # fmt: skip
+                           times=dict(clock.laps) if clock.enabled else {}, ceiling_cut=cut)  # fmt: skip
+
+    def ceiling_cut(self, v: float, gaps: list[PersonGap]) -> str:
+        """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
+        figures: "ceiling: near-people cap" (with ", someone newly inside the near radius" when
+        more people are inside it than last tick: a person first seen close, whose cap holds at
+        once) or "ceiling: braking envelope". Run only on a cut."""
+        plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
+        rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *plan)[1] or "speed limit"
+        if rule == "near-people cap":
+            r, radius = self.config.robot, self.config.safety.near_radius
+
+            def near(people: list[PersonGap]) -> int:
+                return sum(outline_distance(p.x, p.y, r.length, r.width) < radius for p in people)
+
+            if near(gaps) > near(self._last_gaps):
+                rule += ", someone newly inside the near radius"
+        return f"ceiling: {rule}"
 
     def release(self) -> None:
         """Forget this stack's blackboard state now (it is also released when the stack is collected)."""

@@ -159,26 +159,24 @@ TARGET_OBEYED = 0.95
 TARGET_OBEYED_TURNED = 0.85  # facing ±45° away
 
 
-ARM_JOINTS = (7, 8, 9, 10)  # COCO-17 elbows and wrists
+ARM_JOINTS = (5, 6, 7, 8, 9, 10)  # COCO-17 shoulders, elbows and wrists
 
 
 def gesture_in_view(frames: np.ndarray, onset: float, hold_s: float) -> bool:
-    """Whether the camera saw the gesture: every elbow and wrist seen on most frames before its
-    ``onset`` [s] (standing) is seen on at least half the frames of its hold (``hold_s`` [s], from
-    0.3 s after the onset), not carried out of the image by the gesture itself (a hand raised
-    above a camera pitched down). (T, 17, 4) frames at 10 Hz. A lens that cannot see the hand
-    measures the lens, not the recogniser (as the behaviour benchmark's camera draw)."""
+    """Whether the camera's image held the person's arms through the gesture: every shoulder,
+    elbow and wrist inside the image on at least half the frames of the hold (``hold_s`` [s], from
+    0.3 s after the ``onset`` [s]). (T, 17, 4) frames at 10 Hz. A joint outside the image is NaN
+    (the simulated pose estimator's convention, :mod:`agribot.sim.camera`); one hidden behind the
+    body or a crop is not: it is seen at low confidence and counts as in view, for that is the
+    recogniser's to handle. A hand raised above a camera pitched down, or a person half outside
+    the image's side, measures the lens, not the recogniser (as the behaviour benchmark's camera
+    draw)."""
     start = round(onset * 10)
-    lead, hold = frames[:start], frames[start + 3:start + 3 + round(hold_s * 10)]
-    if len(lead) == 0 or len(hold) == 0:
+    hold = frames[start + 3:start + 3 + round(hold_s * 10), list(ARM_JOINTS)]
+    if len(hold) == 0:
         return True
-
-    def seen(f: np.ndarray) -> np.ndarray:
-        arms = f[:, list(ARM_JOINTS)]
-        return ((arms[..., 3] >= 0.5) & np.isfinite(arms[..., :3]).all(-1)).mean(axis=0)
-
-    was = seen(lead) >= 0.5
-    return bool((seen(hold)[was] >= 0.5).all())
+    inside = np.isfinite(hold[..., :3]).all(-1).mean(axis=0)  # per joint: share of the hold in the image
+    return bool((inside >= 0.5).all())
 
 
 def attempts_obeyed(recogniser: NeuralGestureRecogniser, seed: int, attempts: int = 40,
