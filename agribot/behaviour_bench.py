@@ -72,8 +72,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "missed emergency stops looked into (they led to the overhead-wave rule); eval seeds 107000-107209 were "
             "reported on, then 4 missions of missed commands looked into (they led to the swing check's 1.5 s); "
             "eval seeds 108000-108209 were reported on; eval seeds 109000-109209 were run as a diagnosis set (their "
-            "steps beyond the limit looked into: the per-direction ceilings and the planned envelope followed); eval "
-            "seeds from 110000 were never used")  # fmt: skip
+            "steps beyond the limit looked into: the per-direction ceilings, the planned envelope and the planned "
+            "receding allowance followed); eval seeds 110000-110209 were reported on (twice, the second time only to "
+            "name the causes of its steps); eval seeds from 111000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

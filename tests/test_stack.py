@@ -78,3 +78,20 @@ def test_a_robot_configuration_file_has_the_stack_sections_and_no_scenario(tmp_p
     path.write_text("robot: {length: 1.0}\nworkers: []\n")
     with pytest.raises(MissionError, match="workers: a robot configuration has no scenario"):
         load_stack_config(path)
+
+
+def test_a_ceiling_cut_is_named_with_who_came_into_view(wave: Wave) -> None:
+    """The ride figures' cause of a ceiling cut: the rule that set it, and whether someone was
+    first seen that tick (inside the near radius or not) -- nothing could have planned for her."""
+    from agribot.control.safety import PersonGap
+
+    config, _ = wave
+    stack = RobotStack(config)
+    front = config.robot.length / 2.0
+    worker = PersonGap(front + 1.6, 0.0, followed=True)
+    stack._last_gaps = [worker]
+    assert stack.ceiling_cut(1.0, [worker]) == "ceiling: near-people cap"  # her profile, nobody new
+    seen = PersonGap(front + config.safety.near_radius + 0.1, -1.4)
+    assert stack.ceiling_cut(1.0, [worker, seen]) == "ceiling: near-people cap, someone newly seen"
+    inside = PersonGap(front + 1.0, -1.0)
+    assert stack.ceiling_cut(1.0, [worker, inside]) == "ceiling: near-people cap, someone newly inside the near radius"

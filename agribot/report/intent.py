@@ -22,8 +22,9 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
   ``STEP_TOLERANCE``), and ``accel_steps_by``: the same by cause -- the safety governor's rule
   that cut the command on that tick (numbers stripped: "target lost", "gap # m: approach
   limited to # m", ...), else the governor ceiling that cut the smoothed command below its
-  ramp ("ceiling: near-people cap", "ceiling: near-people cap, someone newly inside the near
-  radius", "ceiling: braking envelope"), or ``"smoothed"`` for the smoother's own ramp;
+  ramp ("ceiling: near-people cap", "ceiling: braking envelope", either with ", someone newly
+  inside the near radius" or ", someone newly seen": :meth:`agribot.stack.RobotStack.ceiling_cut`),
+  or ``"smoothed"`` for the smoother's own ramp;
 - gestures: every true command gesture the robot was meant to obey (a lock while nobody is
   locked, any other command from the locked worker, anyone's emergency stop; none while the
   stop is latched):

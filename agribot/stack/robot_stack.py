@@ -192,7 +192,9 @@ class RobotStack:
         self.path = PathTracker(c.navigation, c.robot.max_yaw_rate, c.safety, c.robot.length, c.robot.width,
                                 self.planner.clearance)  # fmt: skip
         self.smoother = VelocitySmoother(c.smoothing, c.robot)
-        self._receding = RecedingAllowance(c.robot.max_accel)  # the followed worker's, for the near cap
+        # the followed worker's, for the near cap: falling at the smoother's planned deceleration, so
+        # that when she stops the cap comes down at a rate the ramp can follow with margin
+        self._receding = RecedingAllowance(c.smoothing.plan_decel_share * c.robot.max_accel)
         self._last_gaps: list[PersonGap] = []  # last tick's, to tell who is newly near on a ceiling cut
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
@@ -448,19 +450,22 @@ class RobotStack:
 
     def ceiling_cut(self, v: float, gaps: list[PersonGap]) -> str:
         """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
-        figures: "ceiling: near-people cap" (with ", someone newly inside the near radius" when
-        more people are inside it than last tick: a person first seen close, whose cap holds at
-        once) or "ceiling: braking envelope". Run only on a cut."""
+        figures: "ceiling: near-people cap" or "ceiling: braking envelope", with ", someone newly
+        inside the near radius" when more people are inside it than last tick, else ", someone
+        newly seen" when more people are seen at all (a person first seen close -- out of the
+        camera's side, from behind a crop -- whose cap holds at once: nothing could plan for
+        her). Run only on a cut."""
         plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
         rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *plan)[1] or "speed limit"
-        if rule == "near-people cap":
-            r, radius = self.config.robot, self.config.safety.near_radius
+        r, radius = self.config.robot, self.config.safety.near_radius
 
-            def near(people: list[PersonGap]) -> int:
-                return sum(outline_distance(p.x, p.y, r.length, r.width) < radius for p in people)
+        def near(people: list[PersonGap]) -> int:
+            return sum(outline_distance(p.x, p.y, r.length, r.width) < radius for p in people)
 
-            if near(gaps) > near(self._last_gaps):
-                rule += ", someone newly inside the near radius"
+        if near(gaps) > near(self._last_gaps):
+            rule += ", someone newly inside the near radius"
+        elif len(gaps) > len(self._last_gaps):
+            rule += ", someone newly seen"
         return f"ceiling: {rule}"
 
     def release(self) -> None:
