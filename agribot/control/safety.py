@@ -284,6 +284,8 @@ class SafetyGovernor:
         if not (math.isfinite(v) and math.isfinite(decel_share) and all(finite(p.x, p.y) for p in people)):
             return 0.0, "refused"
         k = min(max(decel_share, 1e-3), 1.0)
+        a = k * r.max_accel
+        build = a / (2.0 * jerk) if jerk > 0.0 and math.isfinite(jerk) else 0.0
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if not moving_away(v, p.x, r.length):
@@ -291,8 +293,6 @@ class SafetyGovernor:
                 if cap < out:
                     out, why = cap, "near-people cap"
             if v * p.x > 0.0:
-                a = k * r.max_accel
-                build = a / (2.0 * jerk) if jerk > 0.0 and math.isfinite(jerk) else 0.0
                 brake = self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap, a, build)
                 if brake < out:
                     out, why = brake, "braking envelope"

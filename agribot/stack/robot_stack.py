@@ -196,6 +196,8 @@ class RobotStack:
         # that when she stops the cap comes down at a rate the ramp can follow with margin
         self._receding = RecedingAllowance(c.smoothing.plan_decel_share * c.robot.max_accel)
         self._last_gaps: list[PersonGap] = []  # last tick's, to tell who is newly near on a ceiling cut
+        # the smoother's plan of the governor's braking profiles: share of the deceleration, jerk
+        self._plan = (c.smoothing.plan_decel_share, c.smoothing.max_jerk)
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
         local = LocalFrame(c.world.origin.lat, c.world.origin.lon)
@@ -425,9 +427,8 @@ class RobotStack:
         followed = next((p for p in people if p.track_id == locked), None)
         receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
-        plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
-        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(1.0, gaps, *plan),
-                                    reverse_ceiling=self.governor.speed_limit(-1.0, gaps, *plan))  # fmt: skip
+        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(1.0, gaps, *self._plan),
+                                    reverse_ceiling=self.governor.speed_limit(-1.0, gaps, *self._plan))  # fmt: skip
         cut = self.ceiling_cut(v, gaps) if self.smoother.cut else ""
         self._last_gaps = gaps
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
@@ -455,8 +456,7 @@ class RobotStack:
         newly seen" when more people are seen at all (a person first seen close -- out of the
         camera's side, from behind a crop -- whose cap holds at once: nothing could plan for
         her). Run only on a cut."""
-        plan = self.smoother.cfg.plan_decel_share, self.smoother.cfg.max_jerk
-        rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *plan)[1] or "speed limit"
+        rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *self._plan)[1] or "speed limit"
         r, radius = self.config.robot, self.config.safety.near_radius
 
         def near(people: list[PersonGap]) -> int:
