@@ -74,7 +74,11 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "eval seeds 108000-108209 were reported on; eval seeds 109000-109209 were run as a diagnosis set (their "
             "steps beyond the limit looked into: the per-direction ceilings, the planned envelope and the planned "
             "receding allowance followed); eval seeds 110000-110209 were reported on (twice, the second time only to "
-            "name the causes of its steps); eval seeds from 111000 were never used")  # fmt: skip
+            "name the causes of its steps); eval seeds 111000-111209 were reported on (three times: the report, the "
+            "receding allowance unplanned, the starting code); eval seeds 112000-112209 were run as a diagnosis set "
+            "(their missed beckons, from 7-8 m, and emergency stops looked into: the fused keypoint depth and the "
+            "per-command calibration floor followed, chosen on tune seeds 0-59); eval seeds from 113000 were never "
+            "used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

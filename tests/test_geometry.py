@@ -104,3 +104,50 @@ def test_nan_and_infinite_depths_become_missing_joints() -> None:
     assert np.isnan(frame[:, :3]).all() and (frame[:, 3] == 0).all()
     assert following_point(frame, "hips") is None
     assert following_point(frame, "hips_knees") is None
+
+
+def test_person_depth_fusion_matches_the_posterior_weight() -> None:
+    from agribot.perception.depth import BODY_DEPTH_SPREAD, fuse_person_depth
+
+    depth = np.full(17, 7.0)
+    depth[9] = 7.5  # a wrist read 0.5 m farther than the body
+    depth[10] = np.nan
+    conf = np.full(17, 0.9)
+    conf[9] = 0.2  # not in the median, fused all the same
+    out = fuse_person_depth(depth, conf, 0.005)
+    sigma = 0.005 * 7.0**2  # 0.245 m
+    w = BODY_DEPTH_SPREAD**2 / (BODY_DEPTH_SPREAD**2 + sigma**2)  # 0.0225 / 0.082525
+    assert w == pytest.approx(0.27265, abs=1e-5)
+    assert out[9] == pytest.approx(7.0 + 0.5 * w)
+    assert np.isnan(out[10]) and out[0] == 7.0
+    assert fuse_person_depth(depth, conf, 0.0)[9] == 7.5  # no noise model: as measured
+    few = np.where(np.arange(17) < 2, 0.9, 0.1)
+    assert fuse_person_depth(depth, few, 0.005)[9] == 7.5  # too few confident depths to fuse
+
+
+def test_fused_depth_keeps_a_far_still_pose_still() -> None:
+    """Per-keypoint depth noise k z² moves a far arm by tens of centimetres a frame; the fused
+    depth keeps the pose's shape (joints about their mean: what a gesture is read from), and
+    leaves a close person as measured."""
+    rng = np.random.default_rng(3)
+    raw, fused = Camera(pitch_deg=10, depth_noise=0.0), Camera(pitch_deg=10)  # k 0.01 assumed, 0.005 real
+    pts = np.column_stack([np.full(17, 7.0), np.linspace(-0.3, 0.3, 17), np.linspace(0.1, 1.7, 17)])
+    pts[9, 0] = 6.6  # a hand held forward
+    cam_xyz = robot_to_camera(pts, raw)
+    kp = np.column_stack([raw.fx * cam_xyz[:, 0] / cam_xyz[:, 2] + raw.cx,
+                          raw.fy * cam_xyz[:, 1] / cam_xyz[:, 2] + raw.cy, np.full(17, 0.9)])  # fmt: skip
+    err = {"raw": [], "fused": []}
+    for _ in range(200):
+        d = cam_xyz[:, 2] + rng.standard_normal(17) * 0.005 * cam_xyz[:, 2] ** 2
+        for name, cam in (("raw", raw), ("fused", fused)):
+            xyz = keypoints_to_robot(kp, d, cam)[:, :3]
+            err[name].append(np.linalg.norm((xyz - xyz.mean(0)) - (pts - pts.mean(0)), axis=1))
+    # w = 0.086 at 7 m: the noise all but goes, the forward hand is drawn 0.37 m in (its depth is
+    # not measurable there: σ 0.25 m a frame)
+    assert np.sqrt(np.mean(np.square(err["fused"]))) < 0.7 * np.sqrt(np.mean(np.square(err["raw"])))
+    near = pts.copy()
+    near[:, 0] -= 6.0  # the same pose 1 m away: σ 10 mm assumed, w 0.996 (the hand 2 mm out)
+    cam_near = robot_to_camera(near, raw)
+    kp_near = np.column_stack([raw.fx * cam_near[:, 0] / cam_near[:, 2] + raw.cx,
+                               raw.fy * cam_near[:, 1] / cam_near[:, 2] + raw.cy, np.full(17, 0.9)])  # fmt: skip
+    assert keypoints_to_robot(kp_near, cam_near[:, 2], fused)[:, :3] == pytest.approx(near, abs=3e-3)

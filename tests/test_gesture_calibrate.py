@@ -116,6 +116,11 @@ def test_calibration_keeps_detection_within_budget_and_is_deterministic(tmp_path
     chosen, stage1, stage2, plain = cal["chosen"], cal["stage1"], cal["stage2"], cal["plain"]
     assert stage1["detection_min"] >= min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET) - 1e-9
     assert stage1["detection_min"] - stage2["detection_min"] <= VERY_FAR_BUDGET + 1e-9
+    # each command, not only the worst, keeps its detection within the budgets (the far beckon)
+    assert all(stage1["detection_by_class"][c] >= d - DETECTION_BUDGET - 1e-9
+               for c, d in plain["detection_by_class"].items())  # fmt: skip
+    assert all(stage2["detection_by_class"][c] >= d - VERY_FAR_BUDGET - 1e-9
+               for c, d in stage1["detection_by_class"].items())  # fmt: skip
     assert stage2["false_per_10_min"] <= stage1["false_per_10_min"] <= plain["false_per_10_min"]
     assert (stage2["far_m"], stage2["far_agree"], stage2["margin"]) == (stage1["far_m"], stage1["far_agree"],
                                                                          stage1["margin"])  # fmt: skip

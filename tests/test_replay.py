@@ -53,8 +53,10 @@ def test_video_replay_locks_on_a_wave_and_writes_everything(tmp_path: Path, peop
     keypoints, _ = people
     register_fake(keypoints)
     write_video(tmp_path / "clip.avi", len(keypoints))
-    # the beckoning is not read on estimated depth (every joint at one depth): the robot stays locked
-    (tmp_path / "wave.yaml").write_text(MISSION.format(path="clip.avi", pose=FAKE, mode="locked"))  # path: relative
+    # estimated depth gives every joint one depth; the beckoning (arm towards the camera) is read all
+    # the same, from the view plane (far away the fused keypoint depths are as flat: the recogniser
+    # is trained on them), and the robot follows
+    (tmp_path / "wave.yaml").write_text(MISSION.format(path="clip.avi", pose=FAKE, mode="follow"))  # path: relative
     out = tmp_path / "out"
     rc = main(["run", str(tmp_path / "wave.yaml"), "--out", str(out), "--every", "20", "--quiet",
                "--json", str(tmp_path / "m.json")])  # fmt: skip
@@ -73,6 +75,8 @@ def test_video_replay_locks_on_a_wave_and_writes_everything(tmp_path: Path, peop
     dist = np.array([e["distance_m"] for e in locked])
     assert np.all(np.abs(dist - 3.5) < 0.35)
     assert all(e["v"] == 0.0 for e in locked if e["mode"] == "locked")  # holding: nothing to drive
+    follow = [e for e in events if e["type"] == "command_accepted" and e["command"] == "follow"]
+    assert follow and follow[0]["gesture"] == "left_hand_come"
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics == json.loads((tmp_path / "m.json").read_text())
     assert metrics["annotated_pngs"] == 4

@@ -114,6 +114,10 @@ class Camera(Strict):
     fps: Annotated[Finite, Field(gt=0.0, le=240.0)] = 30.0  # [1/s]
     max_range: Annotated[Finite, Field(gt=0.0, le=100.0)] = 15.0  # seed 002 sensing range [m]
     min_range: Annotated[Finite, Field(ge=0.0, le=10.0)] = 0.3  # [m]
+    # the depth sensor's noise k [1/m], σ(z) = k z², assumed conservatively (twice the simulator's
+    # default perception.depth_sigma): keypoint depths are fused with the body's by it
+    # (agribot.perception.depth); 0 trusts each keypoint's own depth
+    depth_noise: Annotated[Finite, Field(ge=0.0, le=0.5)] = 0.01
 
     @model_validator(mode="after")
     def _principal_point_inside(self) -> Camera:

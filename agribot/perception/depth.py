@@ -15,6 +15,13 @@ Estimated (plain video, no depth image), in order of preference:
    lengths (agribot.core.body, Drillis & Contini): Z = f Σ L_m / Σ L_px with f = (fx + fy) / 2,
    the same Z for every joint. Leaning or turned bodies foreshorten segments: the estimate
    then reads too far. A worker whose height differs from H by k % is misjudged by k %.
+
+Fused (:func:`fuse_person_depth`, every measured or estimated detection, in
+:func:`agribot.perception.geometry.keypoints_to_robot`): a stereo camera's depth noise grows
+as σ(z) = k z², about 0.25 m per keypoint at 7 m for k = 0.005, far more than a body's own
+depth. Each keypoint's offset from the person's median depth is shrunk by the Gaussian
+posterior weight w = s² / (s² + σ(Z̄)²) (prior spread s of a joint's depth about the body's,
+:data:`BODY_DEPTH_SPREAD`), so far away the pixel rays and one body depth carry the pose.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ from agribot.core.skeleton import Joint
 ASSUMED_BODY_HEIGHT = 1.7  # [m] an adult's, when nothing better is known
 MIN_CONFIDENCE = 0.5  # keypoints used by the estimators
 MIN_EXTENT_PX = 8.0  # less summed segment length than this: too small to estimate from
+BODY_DEPTH_SPREAD = 0.15  # [m] s: a joint's depth about the body's median (torso 0.1 m, a hand forward 0.5)
+MIN_FUSED_JOINTS = 3  # fewer confident keypoints with a depth than this: depths are left as measured
 
 #: (joint, joint, length as a fraction of body height): the segments the height estimate uses.
 SEGMENTS: tuple[tuple[int, int, float], ...] = (
@@ -59,6 +68,26 @@ def sample_depth(depth: np.ndarray, keypoints: np.ndarray, radius: int = 2) -> n
         if ok.size:
             out[j] = float(np.median(ok))
     return out
+
+
+def fuse_person_depth(depth: np.ndarray, confidence: np.ndarray, noise: float,
+                      spread: float = BODY_DEPTH_SPREAD) -> np.ndarray:  # fmt: skip
+    """One person's per-keypoint depths (17,) [m] fused with the body's median depth.
+
+    Z̄ is the median depth of the keypoints with ``confidence`` >= :data:`MIN_CONFIDENCE`
+    and a finite, positive depth; each depth becomes Z̄ + w (d_j - Z̄) with
+    w = spread² / (spread² + σ²), σ = ``noise`` Z̄² [m] (``noise``: the sensor's k [1/m]).
+    NaN depths stay NaN. With ``noise`` 0 or fewer than :data:`MIN_FUSED_JOINTS` confident
+    depths the input is returned unchanged (a copy).
+    """
+    d = np.array(depth, dtype=float)
+    ok = (np.asarray(confidence) >= MIN_CONFIDENCE) & np.isfinite(d) & (d > 0)
+    if noise <= 0.0 or int(ok.sum()) < MIN_FUSED_JOINTS:
+        return d
+    z = float(np.median(d[ok]))
+    sigma = noise * z * z
+    w = spread * spread / (spread * spread + sigma * sigma)
+    return z + w * (d - z)
 
 
 def _visible(keypoints: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ import numpy as np
 from agribot.config.robot import Camera
 from agribot.core import frames
 from agribot.core.frames import camera_to_level, level_to_robot
+from agribot.perception.depth import fuse_person_depth
 
 
 def deproject(u: np.ndarray, v: np.ndarray, d: np.ndarray, cam: Camera) -> np.ndarray:
@@ -43,9 +44,11 @@ def keypoints_to_robot(
 
     ``keypoints`` (17, 3) holds u, v [px] and confidence; ``depth`` (17,) [m]. Joints without
     a usable depth (NaN, <= 0) or with confidence <= ``min_confidence`` come out missing:
-    NaN coordinates and confidence 0.
+    NaN coordinates and confidence 0. The depths are first fused with the body's
+    (:func:`agribot.perception.depth.fuse_person_depth`, the camera's ``depth_noise``).
     """
     u, v, conf = keypoints[:, 0], keypoints[:, 1], keypoints[:, 2]
+    depth = fuse_person_depth(depth, conf, cam.depth_noise)
     with np.errstate(invalid="ignore", over="ignore"):  # non-finite inputs are masked below
         xyz = level_to_robot(level(deproject(u, v, depth, cam), math.radians(cam.pitch_deg)), cam.height)
     out = np.empty((keypoints.shape[0], 4))

@@ -23,9 +23,13 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
 4. stage 1: the chosen (``far_m``, ``far_agree``, margin) has the fewest false commands per 10
    calibration minutes among the points whose *worst* command is obeyed within 3 s on at
    least the plain hysteresis's worst minus ``DETECTION_BUDGET`` of its attempts (never
-   asking more than ``DETECTION_TARGET``; ties: more detection, then the shorter hysteresis);
+   asking more than ``DETECTION_TARGET``) and where *no* command loses more than
+   ``DETECTION_BUDGET`` of its own plain detection (:func:`keeps_each_command`: guarding the
+   worst command alone let the margin take a tenth of the beckon's and the waves' attempts,
+   the far beckon's in the closed loop; ties: more detection, then the shorter hysteresis);
 5. stage 2: on top of it, the very-far tier (or none) with the fewest false commands among
-   those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point (ties alike).
+   those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point, per command
+   as well (ties alike).
    A standing worker stays where she is for minutes, so a far one sends her look-alikes at the
    far range all that time: the farthest range gets its own, small detection budget.
 6. stage 3: on top of it, the swing check's threshold (:mod:`models.gesture.swing`, or none),
@@ -268,11 +272,13 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
     plain = score(seqs, classes, FarHysteresis(math.inf, AGREE))
     grid = [_point(seqs, classes, FarHysteresis(far_m, k, margin))
             for far_m in FAR_GRID_M for k in FAR_AGREE_GRID for margin in MARGIN_GRID]  # fmt: skip
-    stage1 = _fewest_false(grid, min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET))
+    stage1 = _fewest_false(grid, min(plain["detection_min"] - DETECTION_BUDGET, DETECTION_TARGET),
+                           keep=lambda g: keeps_each_command(g, plain, DETECTION_BUDGET))
     near = FarHysteresis(stage1["far_m"], int(stage1["far_agree"]), stage1["margin"])
     very_far = [stage1] + [_point(seqs, classes, FarHysteresis(near.far_m, near.far_agree, near.margin, vm, k))
                            for vm in VERY_FAR_GRID_M for k in VERY_FAR_AGREE_GRID]  # fmt: skip
-    stage2 = _fewest_false(very_far, stage1["detection_min"] - VERY_FAR_BUDGET)
+    stage2 = _fewest_false(very_far, stage1["detection_min"] - VERY_FAR_BUDGET,
+                           keep=lambda g: keeps_each_command(g, stage1, VERY_FAR_BUDGET))
     swing = [stage2] + [_point(seqs, classes, FarHysteresis(stage2["far_m"], int(stage2["far_agree"]), margin,
                                                             stage2["very_far_m"], int(stage2["very_far_agree"]), a,
                                                             share))
