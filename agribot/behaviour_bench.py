@@ -77,8 +77,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "name the causes of its steps); eval seeds 111000-111209 were reported on (three times: the report, the "
             "receding allowance unplanned, the starting code); eval seeds 112000-112209 were run as a diagnosis set "
             "(their missed beckons, from 7-8 m, and emergency stops looked into: the fused keypoint depth and the "
-            "per-command calibration floor followed, chosen on tune seeds 0-59); eval seeds from 113000 were never "
-            "used")  # fmt: skip
+            "per-command calibration floor followed, chosen on tune seeds 0-59); eval seeds 113000-113209 were "
+            "reported on (with this and the previous stop's code), then their 3 missed emergency stops looked into "
+            "(bystanders at the image's side edge); eval seeds from 114000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
