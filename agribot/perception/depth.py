@@ -18,7 +18,7 @@ Estimated (plain video, no depth image), in order of preference:
 
 Fused (:func:`fuse_person_depth`, every measured or estimated detection, in
 :func:`agribot.perception.geometry.keypoints_to_robot`): a stereo camera's depth noise grows
-as σ(z) = k z², about 0.25 m per keypoint at 7 m for k = 0.005, far more than a body's own
+as σ(z) = k z², 0.25-0.5 m per keypoint at 7 m for k = 0.005-0.01, far more than a body's own
 depth. Each keypoint's offset from the person's median depth is shrunk by the Gaussian
 posterior weight w = s² / (s² + σ(Z̄)²) (prior spread s of a joint's depth about the body's,
 :data:`BODY_DEPTH_SPREAD`), so far away the pixel rays and one body depth carry the pose.

@@ -25,8 +25,9 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    least the plain hysteresis's worst minus ``DETECTION_BUDGET`` of its attempts (never
    asking more than ``DETECTION_TARGET``) and where *no* command loses more than
    ``DETECTION_BUDGET`` of its own plain detection (:func:`keeps_each_command`: guarding the
-   worst command alone let the margin take a tenth of the beckon's and the waves' attempts,
-   the far beckon's in the closed loop; ties: more detection, then the shorter hysteresis);
+   worst command alone let the margin take a tenth of the beckon's and the waves' attempts
+   unseen, and in the closed loop the far beckon; ties: more detection, then the shorter
+   hysteresis);
 5. stage 2: on top of it, the very-far tier (or none) with the fewest false commands among
    those losing at most ``VERY_FAR_BUDGET`` more detection than stage 1's point, per command
    as well (ties alike).
