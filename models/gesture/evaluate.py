@@ -36,7 +36,7 @@ from agribot.mission import Camera, CommandGate, Perception
 from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import DEFAULT_WEIGHTS, NeuralGestureRecogniser, window_distance
 from models.gesture.baselines import BASELINES, flatten, make_baseline
-from models.gesture.features import FEATURE_SETS, WINDOW_SAMPLES
+from models.gesture.features import ARM_CHAIN, FEATURE_SETS, RATE_HZ, WINDOW_SAMPLES
 from models.gesture.lstm import load_model
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
@@ -159,20 +159,17 @@ TARGET_OBEYED = 0.95
 TARGET_OBEYED_TURNED = 0.85  # facing ±45° away
 
 
-ARM_JOINTS = (5, 6, 7, 8, 9, 10)  # COCO-17 shoulders, elbows and wrists
-
-
 def gesture_in_view(frames: np.ndarray, onset: float, hold_s: float) -> bool:
     """Whether the camera's image held the person's arms through the gesture: every shoulder,
     elbow and wrist inside the image on at least half the frames of the hold (``hold_s`` [s], from
-    0.3 s after the ``onset`` [s]). (T, 17, 4) frames at 10 Hz. A joint outside the image is NaN
+    0.3 s after the ``onset`` [s]). (T, 17, 4) frames at ``RATE_HZ``. A joint outside the image is NaN
     (the simulated pose estimator's convention, :mod:`agribot.sim.camera`); one hidden behind the
     body or a crop is not: it is seen at low confidence and counts as in view, for that is the
     recogniser's to handle. A hand raised above a camera pitched down, or a person half outside
     the image's side, measures the lens, not the recogniser (as the behaviour benchmark's camera
     draw)."""
-    start = round(onset * 10)
-    hold = frames[start + 3:start + 3 + round(hold_s * 10), list(ARM_JOINTS)]
+    start = round((onset + 0.3) * RATE_HZ)
+    hold = frames[start:start + round(hold_s * RATE_HZ), list(ARM_CHAIN)]
     if len(hold) == 0:
         return True
     inside = np.isfinite(hold[..., :3]).all(-1).mean(axis=0)  # per joint: share of the hold in the image
