@@ -13,12 +13,14 @@ import copy
 import datetime as dt
 import json
 import math
+import os
 import platform
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -181,6 +183,16 @@ def _parser() -> argparse.ArgumentParser:
                         "classes' training windows (default models.gesture.extend.FALSE_WIN_SHARE; 1: no lowering)")
     p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
                    help="import this first (a file or module that registers gestures); repeatable")
+    p.add_argument("--cross-subject", action="store_true",
+                   help="do not write --out: train one network per UTD-MHAD training subject without that "
+                        "subject's real clips (the recipe of these flags) and stream its clips through it with "
+                        "--out's calibrated streaming: real figures on people the network never saw "
+                        "(models/gesture/crossfit.py; about 3 minutes per subject)")
+    p.add_argument("--held-out", type=int, nargs="+", default=None, metavar="S",
+                   help="with --cross-subject: only these training subjects (default all, s1-s5)")
+    p.add_argument("--folds-dir", type=Path, default=None,
+                   help="with --cross-subject: keep the fold weights here (default: a temporary folder)")
+    p.add_argument("--json", type=Path, default=None, help="with --cross-subject: write the figures here")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -203,6 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          max_epochs=args.max_epochs, threads=args.threads,
                          input_noise=args.input_noise, real_copies=args.real_copies,
                          real_command_factor=args.real_command_factor)  # fmt: skip
+    if args.cross_subject:
+        return _cross_subject_main(args, config, classes, argv)
     if args.calibrate_only or args.card_only:
         from models.gesture.evaluate import card_metrics
         from models.gesture.lstm import load_model
@@ -338,7 +352,91 @@ def _extend_main(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     return 0
 
 
-OUTPUT_ONLY_FLAGS = {"--out": 1, "--no-eval": 0, "--quiet": 0}  # flags that do not change the weights: values
+#: flags that do not change the weights: values
+OUTPUT_ONLY_FLAGS = {"--out": 1, "--no-eval": 0, "--quiet": 0, "--json": 1, "--folds-dir": 1}
+
+
+def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Mapping[str, Any], out_dir: Path,
+                held_out: Sequence[int] | None = None, root: str | os.PathLike[str] | None = None,
+                log: Callable[[str], None] | None = print) -> dict[int, Path]:  # fmt: skip
+    """Train one network per UTD-MHAD training subject in ``held_out`` (default all) without
+    that subject's real clips (:mod:`models.gesture.crossfit`), with ``config``; each gets
+    ``streaming_meta`` (the calibrated streaming it is streamed with) and ``held_out_subject``
+    in its meta and is saved as ``out_dir/fold_s<subject>.pt``. Returns subject -> weights
+    path. The synthetic windows are made once, for every fold."""
+    from models.gesture.crossfit import fold_subjects
+    from models.gesture.real import TRAIN_SUBJECTS
+    from models.gesture.realtrain import real_windows
+
+    held_out = TRAIN_SUBJECTS if held_out is None else tuple(held_out)
+
+    for s in held_out:
+        fold_subjects(s)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    synth = build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
+                          config.stride, stream_seconds=config.stream_seconds,
+                          hard_negative_clips=config.hard_negative_clips)  # fmt: skip
+    if log is not None:
+        log(f"{len(synth.labels)} synthetic windows in {time.perf_counter() - t0:.0f} s")
+    paths: dict[int, Path] = {}
+    for s in held_out:
+        t1 = time.perf_counter()
+        real = real_windows(tuple(classes), config.seed, config.real_copies, config.stride, root,
+                            subjects=fold_subjects(s), command_factor=config.real_command_factor)  # fmt: skip
+        result = fit(concat_windows(synth, real), config)
+        result.model.meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
+                             "config": dict(config.__dict__), "seed": config.seed,
+                             "best_epoch": result.best_epoch,
+                             "streaming": copy.deepcopy(dict(streaming_meta))}  # fmt: skip
+        paths[s] = out_dir / f"fold_s{s}.pt"
+        save_model(result.model, paths[s])
+        if log is not None:
+            log(f"fold without s{s}: {len(real.labels)} real windows of {fold_subjects(s)}, best epoch "
+                f"{result.best_epoch}/{len(result.history)}, {time.perf_counter() - t1:.0f} s")  # fmt: skip
+    return paths
+
+
+def _cross_subject_main(args: argparse.Namespace, config: TrainConfig, classes: tuple[str, ...],
+                        argv: Sequence[str] | None) -> int:
+    """``--cross-subject``: :mod:`models.gesture.crossfit` with this recipe and ``--out``'s streaming."""
+    import tempfile
+
+    from agribot.output import write_json
+    from models.gesture import crossfit
+    from models.gesture.lstm import load_model
+    from models.gesture.real import TRAIN_SUBJECTS
+    from models.gesture.realtrain import RealDataMissingError
+
+    if config.real_copies <= 0:
+        print("agribot train gesture --cross-subject: needs real training clips (--real-copies >= 1)", file=sys.stderr)
+        return 2
+    held = tuple(args.held_out) if args.held_out else TRAIN_SUBJECTS
+    bad = sorted(set(held) - set(TRAIN_SUBJECTS))
+    if bad:
+        print(f"agribot train gesture --cross-subject: subjects {bad} are not training subjects {TRAIN_SUBJECTS} "
+              f"(s6-s8 are evaluation only)", file=sys.stderr)  # fmt: skip
+        return 2
+    streaming = load_model(args.out).meta.get("streaming", {})
+    if not streaming:
+        print(f"agribot train gesture --cross-subject: {args.out} has no calibrated streaming; "
+              f"the folds use the plain hysteresis", file=sys.stderr)  # fmt: skip
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="agribot-folds-") as tmp:
+        folds_dir = args.folds_dir or Path(tmp)
+        log = None if args.quiet else print
+        try:
+            folds = train_folds(config, classes, streaming, folds_dir, held, args.data, log)
+        except RealDataMissingError as exc:
+            print(f"agribot train gesture --cross-subject: {exc}", file=sys.stderr)
+            return 2
+        figures = crossfit.report(crossfit.subject_figures(folds, args.data))
+    figures.update({"command": reproducing_command(argv), "streaming_of": str(args.out),
+                    "seconds": round(time.perf_counter() - t0, 1)})  # fmt: skip
+    if args.json is not None:
+        write_json(args.json, figures)
+        print(f"wrote {args.json}")
+    return 0
 
 
 def reproducing_command(argv: Sequence[str] | None) -> str:

@@ -1,0 +1,71 @@
+"""Subject-wise cross-validation of the real figures (models/gesture/crossfit.py, `--cross-subject`)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from models.gesture.crossfit import fold_subjects, pooled
+from models.gesture.lstm import load_model
+from models.gesture.real import available
+from models.gesture.train import DEFAULT_WEIGHTS, main
+from models.realdata import data_root
+
+TINY = ["--clips-per-class", "4", "--subjects", "8", "--stream-seconds", "10", "--hard-negatives", "0",
+        "--max-epochs", "1", "--real-copies", "1", "--real-command-factor", "1", "--quiet"]  # fmt: skip
+
+
+def test_a_fold_trains_on_every_other_training_subject() -> None:
+    assert fold_subjects(3) == (1, 2, 4, 5)
+    assert fold_subjects(1) == (2, 3, 4, 5)
+
+
+@pytest.mark.parametrize("subject", [6, 7, 8, 0])
+def test_evaluation_subjects_are_never_a_fold(subject: int) -> None:
+    with pytest.raises(ValueError, match="evaluation only"):
+        fold_subjects(subject)
+
+
+def test_pooled_sums_counts_before_taking_shares() -> None:
+    per = {
+        1: {"waves": 4, "fired": 3, "wrong": 0, "nothing": 1, "minutes": 2.0, "false": 1,
+            "by_command": {"navigate": 1}},
+        2: {"waves": 4, "fired": 2, "wrong": 1, "nothing": 1, "minutes": 3.0, "false": 2,
+            "by_command": {"emergency_stop": 2}},
+    }  # fmt: skip
+    p = pooled(per)
+    assert (p["waves"], p["fired"], p["wrong"], p["nothing"], p["false"]) == (8, 5, 1, 2, 3)
+    assert p["fired_share"] == pytest.approx(5 / 8)
+    assert p["false_per_min"] == pytest.approx(3 / 5)
+    assert p["by_command_per_min"] == pytest.approx({"emergency_stop": 0.4, "navigate": 0.2})
+
+
+def test_pooled_of_nothing_is_nan_not_a_division_error() -> None:
+    p = pooled({})
+    assert p["waves"] == 0 and math.isnan(p["fired_share"]) and math.isnan(p["false_per_min"])
+
+
+@pytest.mark.parametrize("flags, says", [(["--held-out", "6"], "evaluation only"),
+                                         (["--real-copies", "0"], "--real-copies")])  # fmt: skip
+def test_cross_subject_refuses_evaluation_subjects_and_no_real_data(
+        flags: list[str], says: str, capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    assert main(["--cross-subject", *flags]) == 2
+    assert says in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not available(), reason=f"real data folder {data_root()} not found")
+def test_cross_subject_streams_the_held_out_subject_through_its_own_fold(tmp_path, capsys) -> None:
+    out = tmp_path / "cs.json"
+    assert main(["--cross-subject", "--held-out", "5", *TINY, "--folds-dir", str(tmp_path / "folds"),
+                 "--json", str(out)]) == 0  # fmt: skip
+    figures = json.loads(out.read_text())
+    s5 = figures["per_subject"]["s5"]
+    assert s5["waves"] == 4  # UTD-MHAD a3, subject 5, trials 1-4
+    assert s5["fired"] + s5["nothing"] <= 4 and s5["minutes"] > 1.0
+    assert figures["pooled"]["waves"] == 4
+    fold = load_model(tmp_path / "folds" / "fold_s5.pt")
+    assert fold.meta["held_out_subject"] == 5 and fold.meta["real_train_subjects"] == [1, 2, 3, 4]
+    assert fold.meta["streaming"] == load_model(DEFAULT_WEIGHTS).meta["streaming"]  # streamed as the shipped
+    assert "never saw" in capsys.readouterr().out
