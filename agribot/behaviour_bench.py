@@ -79,7 +79,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "(their missed beckons, from 7-8 m, and emergency stops looked into: the fused keypoint depth and the "
             "per-command calibration floor followed, chosen on tune seeds 0-59); eval seeds 113000-113209 were "
             "reported on (with this and the previous stop's code), then their 3 missed emergency stops looked into "
-            "(bystanders at the image's side edge); eval seeds from 114000 were never used")  # fmt: skip
+            "(bystanders at the image's side edge); eval seeds 114000-114209 were reported on (the gesture network "
+            "retrained with half the views per real wave, chosen on the cross-subject check and tune seeds 0-59, "
+            "and the previous network); eval seeds from 115000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
