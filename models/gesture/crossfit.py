@@ -54,8 +54,7 @@ def subject_figures(folds: Mapping[int, Path], root: str | os.PathLike[str] | No
         total = fig["total"]
         out[s] = {"waves": n, **{k: round(float(wave[k]) * n) for k in ("fired", "wrong", "nothing")},
                   "minutes": float(total["minutes"]), "false": int(total["false"]),
-                  "by_command": {c: round(v * float(total["minutes"]))
-                                 for c, v in total["by_command_per_min"].items()}}  # fmt: skip
+                  "by_command": dict(total["by_command"])}  # fmt: skip
     return out
 
 

@@ -284,12 +284,12 @@ def command_figures(recogniser: NeuralGestureRecogniser, clips: Sequence[RealCli
 
 
 def _total(rows: Sequence[dict[str, object]]) -> dict[str, object]:
-    """Minutes, false commands, per minute and per minute by command over ``rows``."""
+    """Minutes, false commands, per minute, and false commands and per minute by command over ``rows``."""
     minutes = sum(float(r["minutes"]) for r in rows)  # type: ignore[arg-type]
     false = sum(int(r["false"]) for r in rows)  # type: ignore[call-overload]
     by_cmd: dict[str, int] = {}
     for r in rows:
         for c, n in r["by_command"].items():  # type: ignore[attr-defined]
             by_cmd[c] = by_cmd.get(c, 0) + n
-    return {"minutes": minutes, "false": false, "per_min": false / max(minutes, 1e-9),
+    return {"minutes": minutes, "false": false, "per_min": false / max(minutes, 1e-9), "by_command": by_cmd,
             "by_command_per_min": {c: n / max(minutes, 1e-9) for c, n in sorted(by_cmd.items())}}  # fmt: skip
