@@ -633,6 +633,27 @@ def _command(cmd: str) -> Callable[[dict[str, Any]], Any]:
     return get
 
 
+def _command_in_view(cmd: str | None) -> Callable[[dict[str, Any]], Any]:
+    """(obeyed, attempts) of one command (None: all), over the attempts whose arms the image held."""
+
+    def get(r: dict[str, Any]) -> Any:
+        rows = r["intent"]["gestures"]["by_command"]
+        rows = [rows[cmd]] if cmd in rows else [] if cmd is not None else list(rows.values())
+        if not rows or any("in_view" not in row for row in rows):
+            return None  # none attempted, or a trial recorded before the view was judged
+        n = sum(row["in_view"] for row in rows)
+        return (sum(row["obeyed_in_view"] for row in rows), n) if n else None
+
+    return get
+
+
+def _in_view_share(r: dict[str, Any]) -> tuple[float, int] | None:
+    rows = list(r["intent"]["gestures"]["by_command"].values())
+    if not rows or any("in_view" not in row for row in rows):
+        return None
+    return sum(row["in_view"] for row in rows), sum(row["attempts"] for row in rows)
+
+
 def _wrong(r: dict[str, Any]) -> tuple[float, int] | None:
     g = r["intent"]["gestures"]
     return (round(g["wrong_commands"] * g["attempts"]), g["attempts"]) if g["attempts"] else None
@@ -669,6 +690,10 @@ def figures(commands: Iterable[str]) -> list[Figure]:
         Figure("obeyed_3s", "gestures obeyed within 3 s: all commands", "share", _obeyed),
     ]  # fmt: skip
     rows += [Figure(f"obeyed_{c}", f"  obeyed within 3 s: {c}", "share", _command(c), (">=", 0.95))
+             for c in COMMANDS if c in set(commands)]  # fmt: skip
+    rows += [Figure("attempts_in_view", "attempts whose arms the image held", "share", _in_view_share),
+             Figure("obeyed_in_view", "  of them obeyed within 3 s: all commands", "share", _command_in_view(None))]
+    rows += [Figure(f"obeyed_in_view_{c}", f"    {c}", "share", _command_in_view(c))
              for c in COMMANDS if c in set(commands)]  # fmt: skip
     rows += [
         Figure("wrong_commands", "wrong commands per attempt", "share", _wrong, ("<=", 0.01)),

@@ -203,6 +203,7 @@ def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = 
             "commands_accepted": sum(r["commands_accepted"] for r in results),
             "locked_switches": sum(r["locked_switches"] for r in results),
             "missions_with_locked_switch": sum(r["locked_switches"] > 0 for r in results),
+            "locked_switch_seeds": [r["seed"] for r in results if r["locked_switches"]],
             "obeyed_from_others": sum(r["obeyed_from_others"] for r in results),
             "identity_releases": sum(r["identity_releases"] for r in results),
             "estops_obeyed": sum(r["estops"] for r in results),

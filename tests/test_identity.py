@@ -92,10 +92,12 @@ def test_crop_appearance_reads_the_torso_and_thigh_colours() -> None:
     assert np.isnan(crop_appearance(img, kp)[3:]).all()
 
 
-def _swap_run(swap_at: float | None) -> list:  # type: ignore[type-arg]
-    """Ana (track 1) locks and has the robot follow; bob walks beside her. At ``swap_at`` [s] the
-    two step past each other in one tick, so the tracker hands ana's track to bob; at 6.5 s a
-    "pause" comes from track 1. Returns the tree's decisions after ana's lock and follow."""
+def _swap_run(swap_at: float | None, appearance_cost: float = 0.0) -> list:  # type: ignore[type-arg]
+    """Ana (track 1) locks and has the robot follow; bob walks beside her. At ``swap_at`` [s] the two
+    step past each other in one tick, so the tracker hands ana's track to bob (its appearance term is
+    off unless ``appearance_cost`` is given: the guard is the last line when the association itself
+    is fooled, e.g. by similar clothes); at 6.5 s a "pause" comes from track 1. Returns the tree's
+    decisions after ana's lock and follow."""
     from agribot.core.contracts import CommandEvent, Snapshot
     from agribot.navigation.localisation import PoseEstimate
     from agribot.perception.tracking import Observation, PersonTracker, TrackerConfig
@@ -106,7 +108,7 @@ def _swap_run(swap_at: float | None) -> list:  # type: ignore[type-arg]
 
     rng = np.random.default_rng(2)
     pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
-    tracker, guard = PersonTracker(TrackerConfig(), 0.1), IdentityGuard()
+    tracker, guard = PersonTracker(TrackerConfig(appearance_cost=appearance_cost), 0.1), IdentityGuard()
     ns = tree_namespace()
     tree, writer, reader = create_tree(TreeConfig(namespace=ns)), snapshot_writer(ns), tree_reader(ns)
     skel = np.zeros((17, 4))
@@ -145,6 +147,12 @@ def test_a_command_from_the_locked_track_after_a_swap_is_not_obeyed() -> None:
     assert release and "identity doubt" in release[0].reason and release[0].t < 6.5
     pause = next(d for d in decisions if d.command == "pause")
     assert not pause.accepted
+
+
+def test_the_tracker_keeps_her_track_by_her_clothes_so_she_is_still_obeyed() -> None:
+    decisions = _swap_run(swap_at=5.0, appearance_cost=4.0)  # TrackerConfig's default
+    assert not [d for d in decisions if d.command == "release"]
+    assert next(d for d in decisions if d.command == "pause").accepted
 
 
 def test_without_a_swap_the_locked_worker_is_obeyed() -> None:

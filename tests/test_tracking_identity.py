@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -37,6 +39,32 @@ def test_people_crossing_half_a_metre_apart_keep_their_tracks() -> None:
     assert len(tracker.tracks) == 2
     for tr in tracker.tracks.values():
         assert len(tr.person_votes) == 1, tr.person_votes  # never saw anyone else
+
+
+ANA_LOOK = np.array([0.5, 0.3, 0.2, 0.3, 0.3, 0.4])  # red top, bluish trousers (chromaticity)
+BEN_LOOK = np.array([0.25, 0.45, 0.3, 0.33, 0.34, 0.33])  # green top, grey trousers
+
+
+def _stepping_past(config: TrackerConfig) -> PersonTracker:
+    """Ana and Ben stand 0.3 m apart for 1 s, step past each other in one tick (each detection lands
+    where the *other* track is) and stand there; descriptors with the simulator's noise."""
+    rng = np.random.default_rng(7)
+    tracker = PersonTracker(config, 0.1)
+    for k in range(30):
+        a, b = ((3.0, 0.0), (3.0, 0.3)) if k < 10 else ((3.0, 0.3), (3.0, 0.0))
+        obs = [replace(_obs(a, 0), appearance=ANA_LOOK + rng.normal(0.0, 0.012, 6)),
+               replace(_obs(b, 1), appearance=BEN_LOOK + rng.normal(0.0, 0.012, 6))]
+        tracker.update(0.1 * k, obs, lambda xy: True)
+    return tracker
+
+
+def test_people_stepping_past_each_other_keep_their_tracks_by_their_clothes() -> None:
+    tracker = _stepping_past(TrackerConfig())
+    assert len(tracker.tracks) == 2
+    assert all(len(tr.person_votes) == 1 for tr in tracker.tracks.values())
+    # Position alone cannot tell them apart: the same steps swap the tracks without the appearance term.
+    blind = _stepping_past(TrackerConfig(appearance_cost=0.0))
+    assert any(len(tr.person_votes) == 2 for tr in blind.tracks.values())
 
 
 class _Tracks:

@@ -3,11 +3,12 @@
 Each detection becomes an :class:`Observation` (robot-frame skeleton, its following point and
 that point in the world frame). Tracks live in the world frame so the robot's own motion
 does not look like people moving. Association is a gated assignment (Hungarian, SciPy) on
-distance to each track's predicted position. A track's following point is smoothed by a
-constant-velocity Kalman filter with innovation gating; while unobserved it coasts, and
-after ``lost_after`` seconds without a following point its target is *lost* (the robot must
-stop). Tracks outside the camera's view are kept much longer than tracks that should be
-visible but are not, since no detection is expected for them.
+distance to each track's predicted position plus ``appearance_cost`` times how unlike the track
+the detection's clothing looks (two people crossing inside each other's gate keep their tracks).
+A track's following point is smoothed by a constant-velocity Kalman filter with innovation
+gating; while unobserved it coasts, and after ``lost_after`` seconds without a following point
+its target is *lost* (the robot must stop). Tracks outside the camera's view are kept much
+longer than tracks that should be visible but are not, since no detection is expected for them.
 
 A long-unseen track takes a detection only if it also *looks* like it: each track keeps a running
 mean of its appearance descriptors (clothing chromaticity, :mod:`agribot.perception.identity`)
@@ -70,6 +71,9 @@ class TrackerConfig:
     confirm_hits: int = 2
     appearance_gate: float = 0.08  # [chromaticity] a stale track refuses a detection this unlike it
     appearance_memory: float = 0.2  # weight of each new descriptor in a track's running mean
+    appearance_cost: float = 4.0  # [m per chromaticity unit] added to a pair's distance inside the gate, so
+    #   two people crossing keep their own tracks: the same clothes (noise about 0.03) cost 0.1 m, another
+    #   worker's (typically 0.1-0.3) 0.4-1.2 m; never a gate, so a wrong descriptor cannot lose a track
 
 
 DEPTH_SHARE = 0.5  # the following point averages several joints' depths: its noise relative to one joint's
@@ -298,7 +302,7 @@ class PersonTracker:
                     if tr.anchor is not None:
                         d = min(d, float(np.hypot(*(observations[j].world - tr.anchor))))
                     if d <= g and (ids is not stale or self._looks_alike(tr, observations[j], t)):
-                        cost[i, k] = d
+                        cost[i, k] = d + cfg.appearance_cost * self._unlikeness(tr, observations[j])
             rows, cols = linear_sum_assignment(cost)
             for r, c in zip(rows, cols, strict=True):
                 if cost[r, c] < 1e6:
@@ -356,6 +360,14 @@ class PersonTracker:
         both = old & new
         tr.signature[both] = (1.0 - a) * tr.signature[both] + a * d[both]
         tr.signature[new & ~old] = d[new & ~old]
+
+    def _unlikeness(self, tr: Track, ob: Observation) -> float:
+        """Appearance distance [chromaticity] of ``ob`` to ``tr``'s running mean, once the track has
+        ``REJOIN_LOOKS`` descriptors; 0 when either is unknown (then distance alone decides)."""
+        if tr.signature is None or tr.looks < REJOIN_LOOKS or ob.appearance is None:
+            return 0.0
+        d = appearance_distance(tr.signature, np.asarray(ob.appearance, dtype=float))
+        return d if math.isfinite(d) else 0.0
 
     def _looks_alike(self, tr: Track, ob: Observation, t: float) -> bool:
         """Whether a stale track may take ``ob`` by appearance: not clearly unlike it; for a kept

@@ -28,7 +28,9 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
 - gestures: every true command gesture the robot was meant to obey (a lock while nobody is
   locked, any other command from the locked worker, anyone's emergency stop; none while the
   stop is latched):
-  ``obeyed_3s`` share obeyed within 3 s of its start, ``wrong_commands`` per attempt, and
+  ``obeyed_3s`` share obeyed within 3 s of its start (``by_command``: per command, also of the
+  attempts whose arms the image held, ``share_in_view``: :attr:`Recorder.arms_in_view`),
+  ``wrong_commands`` per attempt, and
   ``false_commands_per_10min``: commands obeyed with no such gesture in the 3 s before;
 - lock: ``lock_drops`` (the lock lost while she was within the camera's range) per hour of
   locked time, ``locked_splits`` (she came back on another track).
@@ -197,11 +199,14 @@ def gesture_figures(rec: Recorder) -> dict[str, Any]:
         if not meant:
             continue
         attempts += 1
-        row = per.setdefault(command, {"attempts": 0, "obeyed": 0})
+        seen = rec.arms_in_view.get((worker, onset), True)
+        row = per.setdefault(command, {"attempts": 0, "obeyed": 0, "in_view": 0, "obeyed_in_view": 0})
         row["attempts"] += 1
+        row["in_view"] += int(seen)
         if any(accepted[k]["command"] == command for k in window):
             obeyed += 1
             row["obeyed"] += 1
+            row["obeyed_in_view"] += int(seen)
         elif any(accepted[k]["command"] != command for k in window):
             wrong += 1
     false = sum(k not in explained for k in range(len(accepted)))
@@ -209,7 +214,9 @@ def gesture_figures(rec: Recorder) -> dict[str, Any]:
     return {
         "attempts": attempts,
         "obeyed_3s": obeyed / attempts if attempts else None,
-        "by_command": {c: {**r, "share": r["obeyed"] / r["attempts"]} for c, r in sorted(per.items())},
+        "by_command": {c: {**r, "share": r["obeyed"] / r["attempts"],
+                           "share_in_view": r["obeyed_in_view"] / r["in_view"] if r["in_view"] else None}
+                       for c, r in sorted(per.items())},
         "wrong_commands": wrong / attempts if attempts else None,
         "false_commands": false,
         "false_commands_per_10min": false / minutes * 10.0 if minutes > 0 else None,

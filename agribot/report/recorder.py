@@ -21,6 +21,7 @@ import numpy as np
 from agribot.control.safety import SafeCommand, outline_distance
 from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
+from agribot.core.skeleton import Joint
 from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
 from agribot.mission import Mission
 from agribot.perception.tracking import PersonTracker
@@ -51,6 +52,10 @@ class Series:
     #   the ceiling that cut the smoothed one ("ceiling: ..."), else ""
 
 
+#: The joints a gesture is read from: both shoulders, elbows and wrists.
+ARMS = [Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW, Joint.LEFT_WRIST,
+        Joint.RIGHT_WRIST]  # fmt: skip
+HOLD_FROM, HOLD_S = 0.3, 2.0  # [s] the part of a gesture (after its onset) whose view is judged
 SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
 SPLIT_HITS = 5  # her detections on another track before it counts as a split (not a ghost of noise)
 
@@ -80,6 +85,10 @@ class Recorder:
         self._track_person: dict[int, int] = {}
         #: (worker, gesture, onset [s], end [s]) of every true command-vocabulary gesture performed
         self.gesture_episodes: list[tuple[str, str, float, float]] = []
+        #: (worker, onset [s]) of each episode -> whether the image held her arms through the hold
+        #: (:meth:`_arms_held`): a gesture out of the image measures the lens, not the recognisers
+        self.arms_in_view: dict[tuple[str, float], bool] = {}
+        self._arms: dict[str, list[np.ndarray]] = {}  # worker -> (6,) in-image masks of the hold so far
         self.locked_splits = 0  # the locked worker seen on a new track (count_locked_splits)
         self._split_person, self._split_tracks, self._split_until = -1, set[int](), math.inf
         self._split_hits: dict[int, int] = {}
@@ -169,8 +178,12 @@ class Recorder:
             if self._gesture.get(w.worker, ("",))[0] != w.gesture:
                 prev = self._gesture.get(w.worker)
                 if prev is not None and prev[0] not in ("standing", "walking"):
-                    self.gesture_episodes.append((w.worker, prev[0], prev[1], t))
+                    self._close_episode(w.worker, prev[0], prev[1], t)
                 self._gesture[w.worker] = (w.gesture, t)
+                self._arms[w.worker] = []
+            label, onset = self._gesture[w.worker]
+            if label not in ("standing", "walking") and onset + HOLD_FROM <= t < onset + HOLD_FROM + HOLD_S:
+                self._arms[w.worker].append(self.sim.camera.in_image(w.joints, (r.x, r.y, r.heading))[ARMS])
             hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
             self.series.workers[w.worker].append((float(hx), float(hy)))
             fx, fy = frames.world_to_robot(hx, hy, (r.x, r.y, r.heading))
@@ -237,12 +250,20 @@ class Recorder:
             return ""
         return self.mission.workers[tr.last_person].id
 
+    def _close_episode(self, worker: str, label: str, onset: float, end: float) -> None:
+        """Append a finished gesture episode and judge its view: in view when every arm joint
+        (shoulders, elbows, wrists) was inside the image on at least half the ticks of the hold
+        (the gesture eval's rule, :func:`models.gesture.evaluate.gesture_in_view`)."""
+        self.gesture_episodes.append((worker, label, onset, end))
+        masks = self._arms.pop(worker, [])
+        self.arms_in_view[(worker, onset)] = bool((np.mean(masks, axis=0) >= 0.5).all()) if masks else True
+
     def finish(self) -> None:
         """Freeze the series into numpy arrays (and close the gestures still being performed)."""
         end = float(self.series.t[-1]) if len(self.series.t) else 0.0
         for worker, (label, onset) in self._gesture.items():
             if label not in ("standing", "walking"):
-                self.gesture_episodes.append((worker, label, onset, end))
+                self._close_episode(worker, label, onset, end)
         self._gesture = {}
         s = self.series
         for name in ("t", "x", "y", "heading", "v", "w", "distance", "d_goal", "min_gap", "clearance"):

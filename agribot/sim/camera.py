@@ -49,18 +49,10 @@ class RGBDCamera:
         if not people_world:
             return []
         cam, per = self.camera, self.perception
-        x0, y0, yaw = robot_pose
+        x0, y0, _ = robot_pose
         pts = np.concatenate(people_world, axis=0)  # (P*17, 3)
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy = pts[:, 0] - x0, pts[:, 1] - y0
-        robot = np.stack([c * dx + s * dy, -s * dx + c * dy, pts[:, 2]], axis=-1)
-        xyz = robot_to_camera(robot, cam)
-        z = xyz[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = cam.fx * xyz[:, 0] / z + cam.cx
-            v = cam.fy * xyz[:, 1] / z + cam.cy
+        u, v, z, in_view = self._project(pts, robot_pose)
         w, h = cam.size
-        in_view = (z > cam.min_range) & (z < cam.max_range) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
 
         n = len(pts)
         gauss = rng.standard_normal((4, n))  # depth, confidence, u, v
@@ -92,6 +84,28 @@ class RGBDCamera:
             kp = np.stack([u[sl], v[sl], conf[sl]], axis=-1)
             detections.append(Detection(keypoints=kp, depth=depth[sl].copy(), person=p))
         return detections
+
+    def _project(self, pts: np.ndarray, robot_pose: tuple[float, float, float]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """World points (N, 3) [m] -> pixel u, v [px], camera depth z [m] and whether each lies in
+        the image and the sensing range (no noise), all (N,)."""
+        cam = self.camera
+        x0, y0, yaw = robot_pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = pts[:, 0] - x0, pts[:, 1] - y0
+        robot = np.stack([c * dx + s * dy, -s * dx + c * dy, pts[:, 2]], axis=-1)
+        xyz = robot_to_camera(robot, cam)
+        z = xyz[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = cam.fx * xyz[:, 0] / z + cam.cx
+            v = cam.fy * xyz[:, 1] / z + cam.cy
+        w, h = cam.size
+        return u, v, z, (z > cam.min_range) & (z < cam.max_range) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+
+    def in_image(self, joints_world: np.ndarray, robot_pose: tuple[float, float, float]) -> np.ndarray:
+        """Which of a person's true joints (17, 3) [m, world frame] the image holds from ``robot_pose``
+        (x, y, heading) [m, m, rad]: the geometry alone, no estimator noise or occlusion. (17,) bool."""
+        return self._project(np.asarray(joints_world, dtype=float), robot_pose)[3]
 
 
 def view_through_camera(
