@@ -261,6 +261,70 @@ def test_a_bystander_walking_towards_the_robot_is_braked_for_within_the_limit() 
     assert max(steps) <= ROBOT.max_accel + 0.01
 
 
+def _pass_a_bystander(margin: float, jump_every: int = 7) -> float:
+    """The robot follows at 0.5 m/s past a bystander standing 1 m aside, 3.5 m ahead; every
+    ``jump_every`` ticks his perceived position jumps 8 cm nearer for a tick (range noise while he
+    waves, the e-stop family's missions). The stack's plan (decel share, jerk, gap ``margin``) is the
+    smoother's ceiling and the governor governs. Returns the largest speed step [m/s²]."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    gov, cfg = SafetyGovernor(Safety(), ROBOT, Occluders([])), Smoothing()
+    sm = VelocitySmoother(cfg, ROBOT)
+    v, x, dt = 0.5, 3.5, 0.1
+    sm.v = sm.target = sm.wanted = v
+    worst = 0.0
+    for k in range(60):
+        seen = x - (0.08 if k % jump_every == 0 else 0.0)
+        people = [PersonGap(seen, -1.0)]
+        ceiling = gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk, margin)
+        cmd, _ = sm.smooth(0.5, 0.0, dt, ceiling=ceiling)
+        out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
+        sm.sent(out.v, 0.0)
+        worst = max(worst, abs(out.v - v) / dt)
+        v = out.v
+        x -= v * dt
+    return worst
+
+
+def test_a_plan_margin_brakes_for_a_jumping_gap_within_the_limit() -> None:
+    """With ``plan_gap_margin`` 0.1 m the smoother brakes for the near-people cap at its limit although
+    the perceived gap jumps; planned on the perceived gap alone (the default), the governor's cap (at
+    the full deceleration) cuts a jump past the limit."""
+    assert _pass_a_bystander(0.1) <= ROBOT.max_accel + 0.01
+    assert _pass_a_bystander(Smoothing().plan_gap_margin) > ROBOT.max_accel + 0.01
+
+
+def test_the_plan_margin_moves_the_near_cap_but_not_the_braking_envelope() -> None:
+    """By hand: a bystander 0.3 m outside the near radius (1.5 m): cap sqrt(0.2² + 2·0.4·0.3) = 0.529
+    m/s; planned 0.1 m nearer sqrt(0.2² + 2·0.4·0.2) = 0.447. The loading stand-off's braking envelope
+    for the followed worker is the same with and without the margin."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    gov, half = SafetyGovernor(Safety(), ROBOT, Occluders([])), ROBOT.length / 2.0
+    him = [PersonGap(half + 1.8, 0.0)]
+    assert gov.speed_limit(1.0, him) == pytest.approx(math.sqrt(0.04 + 0.8 * 0.3), abs=1e-6)
+    assert gov.speed_limit(1.0, him, gap_margin=0.1) == pytest.approx(math.sqrt(0.04 + 0.8 * 0.2), abs=1e-6)
+    her = [PersonGap(0.09 + half + Safety().loading_gap, 0.0, loading_approach=True, followed=True)]
+    assert gov.speed_limit(1.0, her, 0.9, 4.0, 0.1) == gov.speed_limit(1.0, her, 0.9, 4.0)
+    assert gov.speed_limit(1.0, him, gap_margin=math.nan) == 0.0  # a non-finite plan is refused
+
+
+def test_a_stop_ceiling_is_followed_at_once_and_a_falling_one_at_the_limit() -> None:
+    """A ceiling of zero stops the smoothed command in one tick; a positive ceiling that falls from
+    above 0.5 to 0.2 m/s in one tick is followed at the deceleration limit (0.08 m/s per tick)."""
+    for ceiling, expected in ((0.0, 0.0), (0.2, 0.5 - ROBOT.max_accel * 0.1)):
+        sm = VelocitySmoother(Smoothing(), ROBOT)
+        sm.v = sm.target = sm.wanted = 0.5
+        v, _ = sm.smooth(0.5, 0.0, 0.1, ceiling=1.0)
+        sm.sent(v, 0.0)
+        v, _ = sm.smooth(0.5, 0.0, 0.1, ceiling=ceiling)
+        assert v == pytest.approx(expected, abs=1e-9)
+
+
 def test_receding_allowance_rises_at_once_and_falls_at_the_deceleration_limit() -> None:
     """The near cap's allowance for the followed worker's own speed: she walks on at 0.7 m/s, then
     stops dead; the allowance comes down at 0.8 m/s² (the robot can follow that), never below her

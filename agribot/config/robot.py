@@ -297,6 +297,11 @@ class Smoothing(Strict):
     ceiling_tau: Annotated[Finite, Field(ge=0.0, le=2.0)] = 0.2  # [s] low-pass of the ceiling's falling rate
     plan_decel_share: Annotated[Finite, Field(gt=0.0, le=1.0)] = 0.9  # the governor's braking profiles as
     #   ceilings at this share of their deceleration: a plan with margin, enforced at the full limit
+    plan_gap_margin: Annotated[Finite, Field(ge=0.0, le=0.5)] = 0.0  # [m] the near-people cap's profile as a
+    #   ceiling for each person this much nearer: a tick's jump of a perceived gap (several cm at 3 m) on the
+    #   profile's steep end by the near radius then finds the robot below the governor's own cap. It slows
+    #   the robot beside people: tune seeds 0-119 of the e-stop family, governor cuts past the limit 19 / 8 /
+    #   5 with 0 / 0.05 / 0.1 m; missions/gps_navigate.yaml arrives 44.9 / 45.9 / 47.7 s (and misses the raise)
 
 
 class Navigation(Strict):

@@ -259,7 +259,7 @@ class SafetyGovernor:
         return -a * tau + math.sqrt((a * tau) ** 2 + 2.0 * a * room)
 
     def speed_limit(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
-                    jerk: float = math.inf) -> float:  # fmt: skip
+                    jerk: float = math.inf, gap_margin: float = 0.0) -> float:  # fmt: skip
         """The fastest |v| [m/s] the people rules of :meth:`govern` let through for a command in
         ``v``'s direction: the near-people cap (:func:`near_cap`) and the braking envelope. The
         stack hands it to the velocity smoother as a ceiling, so the smoothed command already
@@ -271,17 +271,19 @@ class SafetyGovernor:
         itself, at the full deceleration. ``jerk`` [m/s³]: the rate at which the smoother builds
         its deceleration; the envelope's plan then allows the build-up, a / (2 jerk) seconds at
         the speed it brakes from (a robot on the jerk-free envelope 10 cm from the loading
-        stand-off cannot brake in time and is cut past its limit)."""
-        return self.limiting(v, people, decel_share, jerk)[0]
+        stand-off cannot brake in time and is cut past its limit). ``gap_margin`` [m]: the near-people
+        cap computed for each person that much nearer (``Smoothing.plan_gap_margin``; the braking
+        envelope keeps the true gap, so the loading approach still parks at the stand-off)."""
+        return self.limiting(v, people, decel_share, jerk, gap_margin)[0]
 
     def limiting(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
-                 jerk: float = math.inf) -> tuple[float, str]:  # fmt: skip
+                 jerk: float = math.inf, gap_margin: float = 0.0) -> tuple[float, str]:  # fmt: skip
         """:meth:`speed_limit` [m/s] and the rule that sets it: ``"near-people cap"``,
         ``"braking envelope"``, ``"refused"`` (a non-finite input: 0) or ``""`` (the robot's own
         speed limit)."""
         s, r = self.safety, self.robot
         out, why = (r.max_reverse if v < 0.0 else r.max_speed), ""
-        if not (math.isfinite(v) and math.isfinite(decel_share) and all(finite(p.x, p.y) for p in people)):
+        if not (finite(v, decel_share, gap_margin) and all(finite(p.x, p.y) for p in people)):
             return 0.0, "refused"
         k = min(max(decel_share, 1e-3), 1.0)
         a = k * r.max_accel
@@ -289,7 +291,8 @@ class SafetyGovernor:
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if not moving_away(v, p.x, r.length):
-                cap = near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed), k * profile_decel(p, r.max_accel))
+                cap = near_cap(gap - max(gap_margin, 0.0), s.near_radius, near_speed_for(p, s, r.max_speed),
+                               k * profile_decel(p, r.max_accel))  # fmt: skip
                 if cap < out:
                     out, why = cap, "near-people cap"
             if v * p.x > 0.0:

@@ -130,8 +130,10 @@ class VelocitySmoother:
         (:meth:`agribot.control.safety.SafetyGovernor.speed_limit`), ``reverse_ceiling`` reversing
         (None: the same). The wanted speed is cut to its direction's ceiling *before* smoothing,
         so a cap that moves with noisy perceived gaps is smoothed too, and the smoothed speed
-        never exceeds the ceiling of the direction it is in (the governor then has nothing to
-        cut). The two differ: a robot still driving forward while the controller already wants
+        does not exceed the ceiling of the direction it is in (the governor then has nothing to
+        cut) -- except while a positive ceiling falls faster than the robot may brake: then it
+        brakes at the deceleration limit and the governor, whose own limits the ceiling plans
+        with margin, has the last word. The two differ: a robot still driving forward while the controller already wants
         to back off brakes on its ramp instead of being cut to the reversing limit."""
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
@@ -148,8 +150,15 @@ class VelocitySmoother:
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         now = back if sv < 0.0 else ceiling
         self.cut = math.isfinite(now) and abs(sv) > now
-        if self.cut:  # the filter lags a falling ceiling: follow it
-            sv = math.copysign(max(now, 0.0), sv)
+        if self.cut:  # the filter lags a falling ceiling: follow it, braking at most at the limit
+            # The ceiling is a plan with margin (the governor's profiles at a share of their
+            # deceleration, people a little nearer): when a perceived gap jumps on a profile's steep
+            # end it may fall faster than the robot can brake, yet the governor's own limit is still
+            # above the ramp's floor. Braking at the limit then keeps the ride smooth; the governor
+            # still cuts whatever its rules do not let through.
+            # A ceiling of zero (stop) is followed at once.
+            floor = abs(self.v) - decel * dt if self.v * sv > 0.0 and now > 0.0 else 0.0
+            sv = math.copysign(max(now, floor, 0.0), sv)
             # The cut is the ceiling's, not a slope the ramp chose: keep at most the deceleration
             # limit as the ramp's rate, so it does not carry the cut on past the ceiling.
             self.a = max(min((sv - self.v) / dt, decel), -decel)

@@ -196,8 +196,8 @@ class RobotStack:
         # that when she stops the cap comes down at a rate the ramp can follow with margin
         self._receding = RecedingAllowance(c.smoothing.plan_decel_share * c.robot.max_accel)
         self._last_gaps: list[PersonGap] = []  # last tick's, to tell who is newly near on a ceiling cut
-        # the smoother's plan of the governor's braking profiles: share of the deceleration, jerk
-        self._plan = (c.smoothing.plan_decel_share, c.smoothing.max_jerk)
+        # the smoother's plan of the governor's braking profiles: share of the deceleration, jerk, gap margin
+        self._plan = (c.smoothing.plan_decel_share, c.smoothing.max_jerk, c.smoothing.plan_gap_margin)
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
         local = LocalFrame(c.world.origin.lat, c.world.origin.lon)
