@@ -81,7 +81,10 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "reported on (with this and the previous stop's code), then their 3 missed emergency stops looked into "
             "(bystanders at the image's side edge); eval seeds 114000-114209 were reported on (the gesture network "
             "retrained with half the views per real wave, chosen on the cross-subject check and tune seeds 0-59, "
-            "and the previous network); eval seeds from 115000 were never used")  # fmt: skip
+            "and the previous network); eval seeds 115000-115209 were reported on (the tracker's appearance "
+            "term chosen on fuzz seeds 0-999, the smoother's braking for a falling ceiling on tune seeds 0-119 of "
+            "the e-stop family and 0-59; with this and the previous stop's code); eval seeds from 116000 were "
+            "never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
