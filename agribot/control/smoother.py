@@ -133,8 +133,9 @@ class VelocitySmoother:
         does not exceed the ceiling of the direction it is in (the governor then has nothing to
         cut) -- except while a positive ceiling falls faster than the robot may brake: then it
         brakes at the deceleration limit and the governor, whose own limits the ceiling plans
-        with margin, has the last word. The two differ: a robot still driving forward while the controller already wants
-        to back off brakes on its ramp instead of being cut to the reversing limit."""
+        with margin, has the last word. The two differ: a robot still driving forward while the
+        controller already wants to back off brakes on its ramp instead of being cut to the
+        reversing limit."""
         if not self.cfg.enabled or not (math.isfinite(v) and math.isfinite(w)) or dt <= 0.0:
             return v, w  # the governor refuses what cannot be smoothed
         r, c = self.robot, self.cfg

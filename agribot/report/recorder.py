@@ -21,7 +21,7 @@ import numpy as np
 from agribot.control.safety import SafeCommand, outline_distance
 from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
-from agribot.core.skeleton import Joint
+from agribot.core.skeleton import ARM_JOINTS
 from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
 from agribot.mission import Mission
 from agribot.perception.tracking import PersonTracker
@@ -52,9 +52,7 @@ class Series:
     #   the ceiling that cut the smoothed one ("ceiling: ..."), else ""
 
 
-#: The joints a gesture is read from: both shoulders, elbows and wrists.
-ARMS = [Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW, Joint.LEFT_WRIST,
-        Joint.RIGHT_WRIST]  # fmt: skip
+ARMS = sorted(ARM_JOINTS)  # the joints a gesture is read from: both shoulders, elbows and wrists
 HOLD_FROM, HOLD_S = 0.3, 2.0  # [s] the part of a gesture (after its onset) whose view is judged
 SPLIT_WINDOW = 10.0  # [s] after a lost lock in which the worker reappearing on a new track is a split
 SPLIT_HITS = 5  # her detections on another track before it counts as a split (not a ghost of noise)
@@ -86,7 +84,7 @@ class Recorder:
         #: (worker, gesture, onset [s], end [s]) of every true command-vocabulary gesture performed
         self.gesture_episodes: list[tuple[str, str, float, float]] = []
         #: (worker, onset [s]) of each episode -> whether the image held her arms through the hold
-        #: (:meth:`_arms_held`): a gesture out of the image measures the lens, not the recognisers
+        #: (:meth:`_close_episode`): a gesture out of the image measures the lens, not the recognisers
         self.arms_in_view: dict[tuple[str, float], bool] = {}
         self._arms: dict[str, list[np.ndarray]] = {}  # worker -> (6,) in-image masks of the hold so far
         self.locked_splits = 0  # the locked worker seen on a new track (count_locked_splits)
