@@ -40,6 +40,7 @@ def test_pooled_sums_counts_before_taking_shares() -> None:
     assert p["fired_share"] == pytest.approx(5 / 8)
     assert p["false_per_min"] == pytest.approx(3 / 5)
     assert p["by_command_per_min"] == pytest.approx({"emergency_stop": 0.4, "navigate": 0.2})
+    assert p["by_command"] == {"emergency_stop": 2, "navigate": 1}
 
 
 def test_pooled_of_nothing_is_nan_not_a_division_error() -> None:

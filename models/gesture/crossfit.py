@@ -60,8 +60,8 @@ def subject_figures(folds: Mapping[int, Path], root: str | os.PathLike[str] | No
 
 def pooled(per_subject: Mapping[int, Mapping[str, Any]]) -> dict[str, Any]:
     """Counts summed over the held-out subjects, with the shares and rates: ``fired_share``
-    (waves whose command fired), ``wrong_share``, ``nothing_share``, ``false_per_min`` and
-    ``by_command_per_min``."""
+    (waves whose command fired), ``wrong_share``, ``nothing_share``, ``false_per_min``, and the
+    false commands by command as counts (``by_command``) and per minute (``by_command_per_min``)."""
     rows = list(per_subject.values())
     waves = sum(int(r["waves"]) for r in rows)
     minutes = sum(float(r["minutes"]) for r in rows)
@@ -74,6 +74,7 @@ def pooled(per_subject: Mapping[int, Mapping[str, Any]]) -> dict[str, Any]:
         out[k] = sum(int(r[k]) for r in rows)
         out[f"{k}_share"] = out[k] / waves if waves else float("nan")
     out["false_per_min"] = out["false"] / minutes if minutes else float("nan")
+    out["by_command"] = dict(sorted(by.items()))
     out["by_command_per_min"] = {c: n / minutes for c, n in sorted(by.items())} if minutes else {}
     return out
 
@@ -94,7 +95,7 @@ def report(per_subject: Mapping[int, Mapping[str, Any]],
 
     def row(name: str, r: Mapping[str, Any], style: str | None = None) -> None:
         n, m = int(r["waves"]), float(r["minutes"])
-        by = r["by_command"] if "by_command" in r else {c: v * m for c, v in r["by_command_per_min"].items()}
+        by = r["by_command"]
         table.add_row(name, str(n), str(r["fired"]), str(r["wrong"]), str(r["nothing"]),
                       f"{int(r['fired']) / n:.2f}" if n else "-", f"{m:.2f}", str(r["false"]),
                       f"{int(r['false']) / m:.2f}" if m else "-",

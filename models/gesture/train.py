@@ -412,10 +412,11 @@ def _cross_subject_main(args: argparse.Namespace, config: TrainConfig, classes: 
         print("agribot train gesture --cross-subject: needs real training clips (--real-copies >= 1)", file=sys.stderr)
         return 2
     held = tuple(args.held_out) if args.held_out else TRAIN_SUBJECTS
-    bad = sorted(set(held) - set(TRAIN_SUBJECTS))
-    if bad:
-        print(f"agribot train gesture --cross-subject: subjects {bad} are not training subjects {TRAIN_SUBJECTS} "
-              f"(s6-s8 are evaluation only)", file=sys.stderr)  # fmt: skip
+    try:
+        for s in held:
+            crossfit.fold_subjects(s)  # s6-s8 refused before any training
+    except ValueError as exc:
+        print(f"agribot train gesture --cross-subject: {exc}", file=sys.stderr)
         return 2
     streaming = load_model(args.out).meta.get("streaming", {})
     if not streaming:
