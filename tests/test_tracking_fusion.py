@@ -103,6 +103,26 @@ def test_a_burst_longer_than_the_bridge_loses_the_person_instead_of_guessing() -
     assert fp.status == "observed" and len(fuser.history) == 1
 
 
+@pytest.mark.parametrize("anchor", [True, False])
+def test_a_crouching_worker_with_hidden_hips_stays_on_her_seen_knees(anchor: bool) -> None:
+    """Hips-only point, both hips hidden for 3 s (three bridges) while the knees are seen: with
+    the knee anchor she stays observed where her knees are; without it she is lost after the bridge."""
+    fuser = walk_fuser(FusionConfig(following_point="hips", knee_anchor=anchor))
+    for k in range(5):
+        fuser.step(0.1 * k, skeleton_at(3.0, 0.0), POSE0)
+    x = 3.0
+    steps = []
+    for k in range(5, 35):  # she drifts 2 cm per tick along the row, hips behind her thighs
+        x -= 0.02
+        steps.append(fuser.step(0.1 * k, skeleton_at(x, 0.0, hidden=(0, 1)), POSE0))
+    if not anchor:
+        assert any(s.status == "lost" for s in steps)
+        return
+    assert all(s.status == "observed" and s.point is not None for s in steps)
+    hips = LIMB_OFFSETS[:2].mean(axis=0) + np.array([x, 0.0, 0.0])
+    np.testing.assert_allclose(steps[-1].point[:2], hips[:2], atol=0.06)  # carried on the knees for 3 s
+
+
 def test_every_joint_hidden_or_non_finite_gives_no_point() -> None:
     fuser = walk_fuser()
     nothing = np.full((17, 4), np.nan)
@@ -160,6 +180,22 @@ def test_tracker_target_is_lost_when_the_burst_outlasts_the_bridge() -> None:
     assert ok[:5] == [True] * 5  # bridged by prediction
     assert not any(ok[5:])  # then lost: the robot stops rather than follow a guess
     assert tid in tracker.tracks  # the person is still tracked (by the upper body), just not followed
+
+
+def test_time_to_lost_counts_down_the_bridge() -> None:
+    tracker = fused_tracker(max_bridge=0.5)
+    for k in range(10):
+        tracker.update(0.1 * k, [_observation(skeleton_at(3.0, 0.0))], lambda xy: True, POSE0)
+    (tid,) = tracker.tracks
+    assert tracker.time_to_lost(tid, 0.9) == math.inf  # observed this tick: nothing runs out
+    left = []
+    for k in range(10, 17):
+        tracker.update(0.1 * k, [_observation(skeleton_at(3.0, 0.0, hidden=tuple(range(6))))],
+                       lambda xy: True, POSE0)  # fmt: skip
+        left.append(tracker.time_to_lost(tid, 0.1 * k))
+    np.testing.assert_allclose(left[:5], [0.4, 0.3, 0.2, 0.1, 0.0], atol=1e-9)  # max_bridge less unobserved
+    assert left[5:] == [0.0, 0.0]  # lost
+    assert tracker.time_to_lost(None, 1.6) == 0.0
 
 
 def test_tracker_drops_non_finite_observations_and_points() -> None:

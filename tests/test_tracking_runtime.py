@@ -54,3 +54,25 @@ def test_long_lower_body_occlusion_loses_the_target_and_the_robot_stops() -> Non
     assert lost_at is not None, "the predictor bridged a 10 s occlusion: it invented a point"
     assert goals_after and "follow" not in goals_after
     assert max(speeds_after) < 0.05  # stopped
+
+
+def _speeds_round_the_loss(plan: bool) -> tuple[list[float], int]:
+    """Governed speeds [m/s] of WEEDS and the tick on which the target was first lost."""
+    runner = MissionRunner(parse_mission(WEEDS + f"smoothing: {{plan_target_loss: {str(plan).lower()}}}\n"))
+    speeds, lost_at = [], None
+    for k in range(round(24 / 0.1)):
+        t = runner.sim.t
+        speeds.append(runner.tick().v)
+        locked = runner.reader.locked_id
+        if lost_at is None and t > 8.0 and locked is not None and not runner.tracker.target_ok(locked, t):
+            lost_at = k
+    assert lost_at is not None
+    return speeds, lost_at
+
+
+def test_the_robot_slows_while_her_point_is_bridged_and_stops_on_the_loss_within_the_limit() -> None:
+    limit = 0.1 * parse_mission(WEEDS).robot.max_accel + 1e-6  # [m/s] per tick
+    planned, k = _speeds_round_the_loss(plan=True)
+    assert abs(planned[k - 1]) <= limit and planned[k] == 0.0  # no step: it had braked in time
+    unplanned, k = _speeds_round_the_loss(plan=False)
+    assert abs(unplanned[k - 1]) > limit and unplanned[k] == 0.0  # without the plan: a step to a stop

@@ -302,6 +302,9 @@ class Smoothing(Strict):
     #   profile's steep end by the near radius then finds the robot below the governor's own cap. It slows
     #   the robot beside people: tune seeds 0-119 of the e-stop family, governor cuts past the limit 19 / 8 /
     #   5 with 0 / 0.05 / 0.1 m; missions/gps_navigate.yaml arrives 44.9 / 45.9 / 47.7 s (and misses the raise)
+    plan_target_loss: Bool = True  # while the followed worker's point is carried by prediction, a ceiling
+    #   falling at the deceleration limit to a standstill by when the tracker would declare her lost (the
+    #   governor then stops the robot within one tick: lost_target_moving), so that stop is not a step
 
 
 class Navigation(Strict):

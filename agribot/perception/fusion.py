@@ -12,6 +12,11 @@ Additions to the seed, each measured by ``agribot eval tracking``: with ``align`
 keeps scenario (c) inside the 0.1 m tolerance, at a few mm of mean error) P_pre is translated rigidly
 onto the hips seen this tick, P_pre += Σ ω_j (P_obs,j - P_pre,j) / Σ ω_j, so a partly hidden
 pair of legs keeps the seen hip's position and only borrows the predicted limb configuration.
+With ``knee_anchor`` and a hips-only following point, both hips hidden and the knees seen (a
+worker crouching at the crop, her hips behind her thighs), P_pre is translated onto the seen
+knees the same way: the legs are observed, so the hips are neither bridged nor lost, however
+long she crouches (without it the robot lost her after ``max_bridge`` and stopped from its
+back-off in one tick: issue 14, steps beyond the acceleration limit).
 With ``yaw_align`` P_pre is first turned about its pelvis so
 that its hip line keeps the seen shoulder line's yaw (less the offset learnt while both were
 seen): a hidden hip then follows the body's turn instead of the extrapolated one. When no leg
@@ -68,6 +73,7 @@ class FusionConfig:
     align: bool = True  # translate P_pre onto this tick's seen hips before Eq 1 (lower worst case)
     align_support: float = 0.5  # Σ ω over the seen hips needed to align
     torso_anchor: bool = True  # with the legs unseen, anchor P_pre on the seen shoulders
+    knee_anchor: bool = True  # hips-only point, hips hidden, knees seen: anchor P_pre on the knees
     torso_gate: float = 0.5  # [m] fused pelvis this far from the shoulders' pelvis: lost
     torso_smoothing: float = 0.2  # EMA weight of each new shoulder-to-pelvis offset
     yaw_align: bool = True  # with a hip unseen, turn P_pre so its hip line follows the seen shoulders
@@ -371,25 +377,33 @@ class LowerLimbFuser:
         legs_seen = w_obs[self._rows].sum() >= cfg.min_support
         shoulder_yaw = self._shoulder_yaw(seen_shoulders) if cfg.yaw_align else None
         hips_seen = bool((w_obs[[0, 1]] >= 0.5).all())
+        # The hips hidden, the knees seen (a crouching worker): with a hips-only point the legs
+        # are still observed -- the prediction stands on the seen knees (module docstring).
+        knee_anchored = (cfg.knee_anchor and not legs_seen and not (w_obs[[0, 1]] >= 0.5).any()
+                         and float(w_obs[[2, 3]].sum()) >= cfg.align_support)  # fmt: skip
         if not hips_seen:
             pred = self._turn_to_shoulders(pred, shoulder_yaw)
         if cfg.align and legs_seen:  # translate onto the seen hips (the knees swing: their error is the stride's)
             hips = np.zeros(6, dtype=bool)
             hips[[0, 1]] = True
             pred = align_prediction(pred, obs, np.where(hips, w_obs, 0.0), cfg.align_support)
+        elif knee_anchored:
+            knees = np.zeros(6, dtype=bool)
+            knees[[2, 3]] = True
+            pred = align_prediction(pred, obs, np.where(knees, w_obs, 0.0), cfg.align_support)
         elif torso_pelvis is not None and not legs_seen:
             pred = pred.copy()
             pred[:, :2] += torso_pelvis - _mid(pred[0, :2], pred[1, :2])
         joints, w = fuse(obs, conf, pred, cfg.gain, cfg.threshold)
         drift = np.hypot(*(_mid(joints[0, :2], joints[1, :2]) - torso_pelvis)) if torso_pelvis is not None else 0.0
-        if not legs_seen and drift > cfg.torso_gate:
+        if not legs_seen and not knee_anchored and drift > cfg.torso_gate:
             self.reset()  # the legs (seen or predicted) are not where the person's shoulders are
             return FusedPose(t, nan6, w, pred, None, pred_point, math.inf, "lost")
         if legs_seen:
             self._learn_torso(shoulders, joints, pose)
         if hips_seen:
             self._learn_yaw(shoulder_yaw, joints)
-        if w[self._rows].sum() >= cfg.min_support:
+        if w[self._rows].sum() >= cfg.min_support or knee_anchored:
             self.unobserved_for = 0.0
         else:
             self.unobserved_for += max(gap, 0.0)
@@ -397,6 +411,8 @@ class LowerLimbFuser:
             self.reset()
             return FusedPose(t, nan6, w, pred, None, pred_point, math.inf, "lost")
         self.unseen = np.where(w >= 0.5, 0.0, self.unseen + max(gap, 0.0))
+        if knee_anchored:
+            self.unseen[[0, 1]] = 0.0  # where the seen knees put them: not extrapolated
         fresh = self.unseen <= cfg.max_bridge + 1e-9
         if not fresh[self._rows].any():
             self.reset()

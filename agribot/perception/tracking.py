@@ -461,5 +461,22 @@ class PersonTracker:
             return False
         return t - tr.last_point <= self.config.lost_after
 
+    def time_to_lost(self, tid: int | None, t: float) -> float:
+        """Seconds [s] before track ``tid``'s target is declared lost if nothing refreshes it:
+        ``lost_after`` less its following point's age, and with fusion at most the fuser's
+        ``max_bridge`` less how long the point joints have gone unobserved. ``inf`` while the
+        point is fresh this tick (observed now: nothing is running out), 0 with no target."""
+        if not self.target_ok(tid, t):
+            return 0.0
+        tr = self.tracks[tid]  # type: ignore[index]
+        age = t - tr.last_point
+        unobserved = tr.fused.unobserved_for if tr.fuser is not None and tr.fused is not None else 0.0
+        if age <= 0.0 and unobserved <= 0.0:
+            return math.inf
+        left = self.config.lost_after - age
+        if tr.fuser is not None:
+            left = min(left, tr.fuser.config.max_bridge - unobserved)
+        return max(left, 0.0)
+
     def confirmed(self) -> list[Track]:
         return [tr for tr in self.tracks.values() if tr.hits >= self.config.confirm_hits]

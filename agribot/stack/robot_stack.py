@@ -427,9 +427,11 @@ class RobotStack:
         followed = next((p for p in people if p.track_id == locked), None)
         receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
-        v, w = self.smoother.smooth(v, w, dt, ceiling=self.governor.speed_limit(1.0, gaps, *self._plan),
-                                    reverse_ceiling=self.governor.speed_limit(-1.0, gaps, *self._plan))  # fmt: skip
-        cut = self.ceiling_cut(v, gaps) if self.smoother.cut else ""
+        loss = self._loss_ceiling(mode, locked, t, dt)
+        ahead = min(self.governor.speed_limit(1.0, gaps, *self._plan), loss)
+        back = min(self.governor.speed_limit(-1.0, gaps, *self._plan), loss)
+        v, w = self.smoother.smooth(v, w, dt, ceiling=ahead, reverse_ceiling=back)
+        cut = self.ceiling_cut(v, gaps, loss) if self.smoother.cut else ""
         self._last_gaps = gaps
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
@@ -449,14 +451,33 @@ class RobotStack:
                            detections=tuple(views), snapshot=snap, pose=pose,
                            times=dict(clock.laps) if clock.enabled else {}, ceiling_cut=cut)  # fmt: skip
 
-    def ceiling_cut(self, v: float, gaps: list[PersonGap]) -> str:
+    def _loss_ceiling(self, mode: Mode, locked: int | None, t: float, dt: float) -> float:
+        """The speed ceiling [m/s] of a followed worker's point carried by prediction
+        (:attr:`agribot.config.robot.Smoothing.plan_target_loss`): the speed from which the robot
+        brakes at its deceleration limit to a standstill one tick after the tracker would declare
+        her lost (:meth:`~agribot.perception.tracking.PersonTracker.time_to_lost`), decel·(left + dt);
+        ``inf`` while her point is fresh, in modes that do not follow her, or with the plan off."""
+        c = self.config
+        if not c.smoothing.plan_target_loss or not mode_spec(mode).follows_locked_worker:
+            return math.inf
+        left = self.tracker.time_to_lost(locked, t)
+        if not math.isfinite(left):
+            return math.inf
+        decel = c.smoothing.max_decel if c.smoothing.max_decel is not None else c.robot.max_accel
+        return decel * (left + dt)
+
+    def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf) -> str:
         """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
         figures: "ceiling: near-people cap" or "ceiling: braking envelope", with ", someone newly
         inside the near radius" when more people are inside it than last tick, else ", someone
         newly seen" when more people are seen at all (a person first seen close -- out of the
         camera's side, from behind a crop -- whose cap holds at once: nothing could plan for
-        her). Run only on a cut."""
-        rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *self._plan)[1] or "speed limit"
+        her); "ceiling: target coasting" when ``loss`` (:meth:`_loss_ceiling`) was the lower one.
+        Run only on a cut."""
+        limit, rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *self._plan)
+        if loss < limit:
+            return "ceiling: target coasting"
+        rule = rule or "speed limit"
         r, radius = self.config.robot, self.config.safety.near_radius
 
         def near(people: list[PersonGap]) -> int:
