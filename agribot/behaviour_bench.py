@@ -83,8 +83,12 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "retrained with half the views per real wave, chosen on the cross-subject check and tune seeds 0-59, "
             "and the previous network); eval seeds 115000-115209 were reported on (the tracker's appearance "
             "term chosen on fuzz seeds 0-999, the smoother's braking for a falling ceiling on tune seeds 0-119 of "
-            "the e-stop family and 0-59; with this and the previous stop's code); eval seeds from 116000 were "
-            "never used")  # fmt: skip
+            "the e-stop family and 0-59; with this and the previous stop's code), then 115024, 115068, 115104, "
+            "115140, 115152, 115187 and 115200 looked into (the knee anchor, the planned stop before a target loss "
+            "and the clearly seen joints' anchor followed, checked on tune seeds 0-59); eval seeds 116000-116209 "
+            "were reported on (with the previous stop's code and two stages of this one), then 116001 looked into "
+            "(a young track of hers merged back in 0.6 s: the healed-split count followed); eval seeds from "
+            "117000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
@@ -705,6 +709,8 @@ def figures(commands: Iterable[str]) -> list[Figure]:
         Figure("lock_drops_per_10h", "lock drops in range per 10 h locked", "rate",
                lambda r: (lock(r)["lock_drops"], lock(r)["locked_s"] / 36000.0), ("<=", 1.0), 1),
         Figure("locked_splits", "locked-track splits", "total", lambda r: lock(r)["locked_splits"], ("==", 0), 0),
+        Figure("locked_splits_healed", "  her young track merged back into the locked one (not splits)", "total",
+               lambda r: lock(r).get("locked_splits_healed"), None, 0),
         Figure("identity_switches", "track identity switches", "total", lambda r: lock(r)["identity_switches"],
                None, 0),
         Figure("accel_reversals_per_s", "accel reversals per s (following)", "mean",

@@ -186,7 +186,8 @@ def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: igno
                      f"{ride['accel_reversals_per_s']:.2f}/s, {ride['rms_jerk']:.2f} m/s³, {ride['mean_dv']:.3f} m/s"))
     if ges["attempts"]:
         rows.append(("gestures obeyed within 3 s", f"{ges['obeyed_3s']:.2f} of {ges['attempts']}"))
-    rows.append(("lock drops in range / track splits", f"{it['lock']['lock_drops']} / {it['lock']['locked_splits']}"))
+    rows.append(("lock drops in range / track splits (healed)",
+                 f"{it['lock']['lock_drops']} / {it['lock']['locked_splits']} ({it['lock']['locked_splits_healed']})"))
     for site, when in f["site_reached_s"].items():
         rows.append((f"reached {site}", f"{when:.1f} s" if when is not None else "no"))
     for leg in f.get("navigation", {}).get("legs", []):  # agribot/report/navigation.py

@@ -198,6 +198,22 @@ def test_time_to_lost_counts_down_the_bridge() -> None:
     assert tracker.time_to_lost(None, 1.6) == 0.0
 
 
+def test_a_detection_whose_legs_stand_behind_leaves_is_placed_by_its_clearly_seen_joints() -> None:
+    """Legs in a crop row come back at the leaves' depth at 0.4 confidence: the observation's
+    position is the median of the clearly seen joints, not the legs' point 0.8 m nearer."""
+    from agribot.stack.glue import observation
+
+    skel = skeleton_at(3.0, 0.5, hidden=tuple(range(6)))
+    skel[LOWER_LIMB_JOINTS, 3] = 0.4  # seen, unsurely, at the leaf in front
+    skel[[0, 7, 8, 9, 10]] = [[3.0, 0.5, 1.6, 0.9], [3.0, 0.75, 1.1, 0.9], [3.0, 0.25, 1.1, 0.9],
+                              [2.7, 0.8, 1.0, 0.9], [3.0, 0.2, 0.9, 0.9]]  # head, elbows, wrists (one held out)
+    ob = observation(skel, "hips", POSE0)
+    assert ob is not None and ob.point is not None and ob.point[0] == pytest.approx(2.2)  # still the leg point
+    np.testing.assert_allclose(ob.world, [3.0, 0.5], atol=0.05)
+    skel[[0, 7, 8, 9, 10], 3] = 0.0  # only the shoulders clear: too few, the legs' point it is
+    assert observation(skel, "hips", POSE0).world[0] == pytest.approx(2.2)
+
+
 def test_tracker_drops_non_finite_observations_and_points() -> None:
     tracker = PersonTracker(TrackerConfig(), 0.1)
     skel = skeleton_at(3.0, 0.0)

@@ -33,7 +33,8 @@ in follow mode unless said otherwise (issue: the closed-loop behaviour benchmark
   ``wrong_commands`` per attempt, and
   ``false_commands_per_10min``: commands obeyed with no such gesture in the 3 s before;
 - lock: ``lock_drops`` (the lock lost while she was within the camera's range) per hour of
-  locked time, ``locked_splits`` (she came back on another track).
+  locked time, ``locked_splits`` (she came back on another track), ``locked_splits_healed`` (on a
+  young track the tracker merged back into hers, the lock never leaving it: not a split).
 """
 
 from __future__ import annotations
@@ -237,7 +238,8 @@ def lock_figures(rec: Recorder) -> dict[str, Any]:
                 drops += 1
     return {"locked_s": locked_s, "lock_drops": drops,
             "lock_drops_per_h": drops / locked_s * 3600.0 if locked_s > 0 else None,
-            "locked_splits": rec.locked_splits, "identity_switches": rec.identity_switches}  # fmt: skip
+            "locked_splits": rec.locked_splits, "locked_splits_healed": rec.locked_splits_healed,
+            "identity_switches": rec.identity_switches}  # fmt: skip
 
 
 def intent_metrics(rec: Recorder) -> dict[str, Any]:

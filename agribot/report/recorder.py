@@ -24,7 +24,7 @@ from agribot.core.contracts import Decision, Goal, Snapshot
 from agribot.core.skeleton import ARM_JOINTS
 from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
 from agribot.mission import Mission
-from agribot.perception.tracking import PersonTracker
+from agribot.perception.tracking import REJOIN_YOUNG, PersonTracker
 from agribot.sim.simulator import Simulator
 
 
@@ -88,8 +88,10 @@ class Recorder:
         self.arms_in_view: dict[tuple[str, float], bool] = {}
         self._arms: dict[str, list[np.ndarray]] = {}  # worker -> (6,) in-image masks of the hold so far
         self.locked_splits = 0  # the locked worker seen on a new track (count_locked_splits)
+        self.locked_splits_healed = 0  # ... on a young track the tracker merged back into hers in time
         self._split_person, self._split_tracks, self._split_until = -1, set[int](), math.inf
         self._split_hits: dict[int, int] = {}
+        self._split_pending: dict[int, float] = {}  # her young track -> when it reached SPLIT_HITS [s]
 
     def worker_of(self, tracker: PersonTracker, track_id: int | None) -> str:
         """The worker (ground truth) behind a track, "" for none or unknown."""
@@ -210,7 +212,14 @@ class Recorder:
                             decisions: list[Decision]) -> None:  # fmt: skip
         """Splits of the locked worker's track: while she is locked, or within ``SPLIT_WINDOW``
         seconds after her lock was lost, she (truth) is detected ``SPLIT_HITS`` times on a confirmed
-        track that is not the locked one (she moved to a new track, or came back as a stranger)."""
+        track that is not the locked one (she moved to a new track, or came back as a stranger).
+
+        Such a track still young enough for the tracker to merge back into the kept (locked) one
+        (:data:`agribot.perception.tracking.REJOIN_YOUNG`) is pending: merged into hers
+        (``tracker.rejoined``) it is ``locked_splits_healed`` -- her first detections after a long
+        absence, at the image's edge, carried no clothing descriptor, and the lock never left her
+        track --; still apart when it is older, or gone unmerged, it is a split."""
+        self._settle_pending_splits(t, tracker)
         if any(d.command == "lock" and d.accepted for d in decisions) and locked in tracker.tracks:
             self._split_person = tracker.tracks[locked].last_person
             self._split_tracks, self._split_hits = {locked}, {}
@@ -228,9 +237,30 @@ class Recorder:
                 if self._split_hits[tr.id] < SPLIT_HITS:
                     continue  # a ghost track of a few noisy detections is not her moving over
                 self._split_tracks.add(tr.id)
-                self.locked_splits += 1
-                self.events.append({"t": t, "type": "locked_split", "track": tr.id,
-                                    "worker": self.mission.workers[self._split_person].id})  # fmt: skip
+                if locked is not None and locked in tracker.tracks and t - tr.born <= REJOIN_YOUNG:
+                    self._split_pending[tr.id] = t  # the tracker may still merge it into hers
+                    continue
+                self._count_split(t, tr.id)
+
+    def _count_split(self, t: float, track: int) -> None:
+        self.locked_splits += 1
+        self.events.append({"t": t, "type": "locked_split", "track": track,
+                            "worker": self.mission.workers[self._split_person].id})  # fmt: skip
+
+    def _settle_pending_splits(self, t: float, tracker: PersonTracker) -> None:
+        """Pending splits merged into the locked track since last tick are healed; those older
+        than ``REJOIN_YOUNG`` or gone unmerged are splits (still pending at the end: :meth:`finish`)."""
+        merged = {yid for _, yid in tracker.rejoined}
+        for yid, since in list(self._split_pending.items()):
+            young = tracker.tracks.get(yid)
+            if yid in merged:
+                self.locked_splits_healed += 1
+                self.events.append({"t": t, "type": "locked_split_healed", "track": yid})
+            elif young is None or t - young.born > REJOIN_YOUNG:
+                self._count_split(since, yid)
+            else:
+                continue
+            del self._split_pending[yid]
 
     def violation(self, t: float, invariants: list[str]) -> None:
         """Log safety invariants broken at ``t`` (see :mod:`agribot.control.monitor`)."""
@@ -259,6 +289,9 @@ class Recorder:
     def finish(self) -> None:
         """Freeze the series into numpy arrays (and close the gestures still being performed)."""
         end = float(self.series.t[-1]) if len(self.series.t) else 0.0
+        for yid, since in self._split_pending.items():  # the run ended before the tracker could merge it
+            self._count_split(since, yid)
+        self._split_pending = {}
         for worker, (label, onset) in self._gesture.items():
             if label not in ("standing", "walking"):
                 self._close_episode(worker, label, onset, end)

@@ -26,6 +26,7 @@ from agribot.perception.tracking import Observation, PersonTracker, robot_to_wor
 
 SEEN_RECENTLY = 0.5  # [s] a track counts as "in view" for the tree this long after a detection
 ANCHOR_CONFIDENCE = 0.5  # joints at least this confident anchor a detection for association
+MIN_CLEAR_JOINTS = 3  # clearly seen joints whose median anchors a detection without clear legs
 SAFETY_MEMORY = 3.0  # [s] the safety governor keeps people this long after they were last seen
 RING_MERGE = 0.5  # [m] a safety-ring return this close to a known person is that person
 
@@ -35,15 +36,23 @@ def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int =
     """A tracker observation from a robot-frame skeleton (17, 4), or None with nothing to go on.
 
     The following point (seed 000 Eq 14, ``method``) is what the robot drives to; association
-    uses the same point from clearly seen joints only (a hidden joint comes back at the leaf's
-    depth), else the point, else the mean of the visible joints (then there is nothing to drive to).
+    (and, with no legs to fuse, the track's position) uses the same point from clearly seen joints
+    only (a hidden joint comes back at the leaf's depth), else the median of the clearly seen
+    joints, at least :data:`MIN_CLEAR_JOINTS` of them (a bystander whose legs stand in a crop
+    row: the point from the joints left, seen behind leaves at 0.2-0.5 confidence, put him up to
+    0.45 m nearer than he was and jumped 0.15 m a tick, issue 14's near-people cap steps; the
+    median is not pulled by one arm held out), else the point, else the mean of the visible
+    joints (then there is nothing to drive to).
     ``person`` is the simulator's ground-truth index (-1 on a recording); ``appearance`` the
     detection's clothing descriptor (6,) for the identity guard, if any.
     """
     point = following_point(skel, method)
     sure = following_point(skel, method, ANCHOR_CONFIDENCE)
+    clear = skel[(skel[:, 3] >= ANCHOR_CONFIDENCE) & np.isfinite(skel[:, :2]).all(axis=1), :2]
     if sure is not None:
         anchor = sure[:2]
+    elif len(clear) >= MIN_CLEAR_JOINTS:
+        anchor = np.median(clear, axis=0)
     elif point is not None:
         anchor = point[:2]
     else:
