@@ -87,8 +87,8 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "115140, 115152, 115187 and 115200 looked into (the knee anchor, the planned stop before a target loss "
             "and the clearly seen joints' anchor followed, checked on tune seeds 0-59); eval seeds 116000-116209 "
             "were reported on (with the previous stop's code and two stages of this one), then 116001 looked into "
-            "(a young track of hers merged back in 0.6 s: the healed-split count followed); eval seeds from "
-            "117000 were never used")  # fmt: skip
+            "(a young track of hers merged back in 0.6 s: the healed-split count followed); eval seeds "
+            "117000-117209 were reported on (this code); eval seeds from 118000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
