@@ -250,6 +250,8 @@ class Recorder:
     def _settle_pending_splits(self, t: float, tracker: PersonTracker) -> None:
         """Pending splits merged into the locked track since last tick are healed; those older
         than ``REJOIN_YOUNG`` or gone unmerged are splits (still pending at the end: :meth:`finish`)."""
+        if not self._split_pending:
+            return
         merged = {yid for _, yid in tracker.rejoined}
         for yid, since in list(self._split_pending.items()):
             young = tracker.tracks.get(yid)

@@ -48,10 +48,10 @@ def observation(skel: np.ndarray, method: str, pose: PoseEstimate, person: int =
     """
     point = following_point(skel, method)
     sure = following_point(skel, method, ANCHOR_CONFIDENCE)
-    clear = skel[(skel[:, 3] >= ANCHOR_CONFIDENCE) & np.isfinite(skel[:, :2]).all(axis=1), :2]
+    clear = None if sure is not None else skel[(skel[:, 3] >= ANCHOR_CONFIDENCE) & np.isfinite(skel[:, :2]).all(1), :2]
     if sure is not None:
         anchor = sure[:2]
-    elif len(clear) >= MIN_CLEAR_JOINTS:
+    elif clear is not None and len(clear) >= MIN_CLEAR_JOINTS:
         anchor = np.median(clear, axis=0)
     elif point is not None:
         anchor = point[:2]
