@@ -173,3 +173,23 @@ def test_a_command_within_the_speed_limit_passes_the_people_rules_uncut(v: float
     out = gov.govern(cut, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
     if all(math.isfinite(p.x) and math.isfinite(p.y) for p in people):
         assert abs(out.v) == pytest.approx(abs(cut), abs=1e-9) or (limit <= 1e-3 and out.v == 0.0)
+
+
+def test_driving_beside_a_box_keeps_its_speed_and_driving_at_it_is_braked() -> None:
+    """By hand, 0.51 m of clearance, 1.0 m/s: straight at the box the half-second consumes 0.5 m of
+    it (share 1) and the speed from which the robot stops 5 cm short is -0.08 + sqrt(0.0064 + 1.6 *
+    0.46) = 0.782 m/s; driving along it, a millimetre of heading noise (share 0.002) does not brake
+    (eval seed 117103: a cut from 1.0 to 0.78 m/s in one tick, then back, beside a crop row)."""
+    from agribot.control.safety import obstacle_braking_speed
+
+    at = obstacle_braking_speed(0.51, 0.01, 1.0, 0.8, 0.1)
+    assert at == pytest.approx(-0.08 + math.sqrt(0.0064 + 1.6 * 0.46), abs=1e-6)
+    assert obstacle_braking_speed(0.51, 0.509, 1.0, 0.8, 0.1) > ROBOT.max_speed
+    assert obstacle_braking_speed(0.51, 0.52, 1.0, 0.8, 0.1) == math.inf  # opening: no limit
+    assert obstacle_braking_speed(0.51, 0.40, 0.0, 0.8, 0.1) == pytest.approx(at)  # turning on the spot
+    beside = Box(0.0, ROBOT.width / 2.0 + 0.51 + 0.5, 8.0, 1.0, 1.0)  # a wall 0.51 m to the left, along the path
+    out = _gov([beside]).govern(1.0, 0.02, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
+    assert out.v == 1.0 and out.interventions == ()  # turning towards it at 0.02 rad/s
+    ahead = Box(ROBOT.length / 2.0 + 0.51 + 0.1, 0.0, 0.2, 4.0, 1.0)  # a wall 0.51 m ahead
+    out = _gov([ahead]).govern(0.9, 0.0, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
+    assert out.v == pytest.approx(at, abs=1e-3) and "obstacle 0.51 m: braking" in out.interventions

@@ -16,7 +16,9 @@ The envelope (``mission.Safety``, README "Safety envelope"):
   ``hard_gap`` only motion that opens the gap passes;
 - stale perception (older than ``stale_after``), a lost follow target, and the latched
   emergency stop (only the retreat, at ``retreat_speed``, away from people) -> stop;
-- no motion whose next half-second would put the outline into a solid box;
+- no motion whose next half-second would put the outline into a solid box, and approaching one
+  no speed from which braking would not stop ``OBSTACLE_STOP_MARGIN`` short of it along the
+  approach (:func:`obstacle_braking_speed`);
 - turning is governed like driving: a person within ``near_radius`` of the outline is not
   approached by the outline's rotation faster than the near-people cap, nor by more than the
   gap leaves above its limit in the next half-second (:func:`turn_closing_rate`, a swept-outline
@@ -139,6 +141,29 @@ def turn_allowance(gap: float, limit: float, cap: float) -> float:
     return max(min(cap, (gap - limit) / LOOKAHEAD), 0.0)
 
 
+OBSTACLE_STOP_MARGIN = 0.05  # [m] of clearance to a solid box the braking rule keeps at the standstill
+
+
+def obstacle_braking_speed(here: float, after: float, v: float, decel: float, tick: float) -> float:
+    """The speed [m/s] from which the robot, braking at ``decel`` [m/s²] after one ``tick`` [s] of
+    latency, stops before its clearance to a solid box (``here`` [m] now, ``after`` [m] after
+    ``LOOKAHEAD`` seconds of the command at speed ``v`` [m/s]) falls below ``OBSTACLE_STOP_MARGIN``.
+
+    The clearance is consumed at ``share`` = (here − after) / (|v| LOOKAHEAD) per metre driven (1
+    driving straight at the box, about 0 driving along it), so the stopping path v tau + v²/(2a)
+    may be ``(here − margin) / share`` long. Driving beside a box at constant clearance therefore
+    keeps its speed instead of being cut whenever a millimetre of heading noise makes the next
+    half-second approach it (a cut from 1.0 to 0.78 m/s in a tick beside a crop row, then back:
+    behaviour eval seed 117103), while driving at it is braked as before. A turn on the spot
+    (v = 0) counts as driving straight at it."""
+    room = max(here - OBSTACLE_STOP_MARGIN, 0.0)
+    share = min(max(here - after, 0.0) / (abs(v) * LOOKAHEAD), 1.0) if abs(v) > 1e-9 else 1.0
+    if share <= 0.0:
+        return math.inf
+    room /= share
+    return -decel * tick + math.sqrt((decel * tick) ** 2 + 2.0 * decel * room)
+
+
 def finite(*values: float) -> bool:
     """Whether every value is a finite number."""
     return all(math.isfinite(v) for v in values)
@@ -239,8 +264,7 @@ class SafetyGovernor:
         moving = v != 0.0 or w != 0.0
         after = self._clearance_after(check_pose, v, w, solid) if moving else math.inf
         if after < here:  # approaching a solid box: keep the speed from which it can still brake
-            a, dt = r.max_accel, self.tick
-            v_ok = -a * dt + math.sqrt((a * dt) ** 2 + 2.0 * a * max(here - 0.05, 0.0))
+            v_ok = obstacle_braking_speed(here, after, v, r.max_accel, self.tick)
             if abs(v) > v_ok:
                 why.append(f"obstacle {here:.2f} m: braking")
                 v = math.copysign(v_ok, v) if v_ok > 1e-3 else 0.0
