@@ -1,9 +1,11 @@
 # Seed 002 scenario 2: the locked worker sends the robot to a predefined site by GPS
 # (right-hand wave), walks over, and unlocks it there (left-hand raise).
 # Locked and waiting (before setting off, on arrival) the robot turns in place to face her,
-# so both her arms are inside the camera image when she gestures. Until 48 s the robot is still
-# turning and she is out of view or seems to move across it: a raise at 45 s went unseen
-# (the earlier shipped recogniser passed this mission only because it lost her track then).
+# so both her arms are inside the camera image when she gestures. Until about 53 s the robot is
+# still turning (150 degrees at 0.5 rad/s after arriving at 46.6 s; it slows to the near-people
+# speed a little before the near radius as it passes her, smoothing.plan_gap_margin) and she is out
+# of view or seems to move across it: a raise at 45 s went unseen (the earlier shipped recogniser
+# passed this mission only because it lost her track then), and one at 50 s while it turned.
 name: gps_navigate
 description: lock, navigate by GPS to a site, unlock on arrival
 seed: 5
@@ -29,13 +31,13 @@ workers:
       - {stand: 3}
       - {walk_to: [22, 9.0], speed: 0.9}
       - {turn: robot}
-      - {at: 50, gesture: left_hand_raise}      # unlock, once the robot has arrived (41 s) and turned to her (48 s)
+      - {at: 54, gesture: left_hand_raise}      # unlock, once the robot has arrived (46.6 s) and turned to her (52.8 s)
       - {stand: 30}
 expect:
   - {locked: ana, at: 5}
   - {mode: navigate, at: 10}
   - {reached: crate_stack, within: 50}
-  - {mode: idle, at: 55}               # unlocked by her raise (not by losing her track)
+  - {mode: idle, at: 58}               # unlocked by her raise (not by losing her track)
   - {mode: idle, at: 85}
   - {min_gap: 0.5}
   - {no_collision: true}

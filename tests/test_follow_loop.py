@@ -261,9 +261,9 @@ def test_a_bystander_walking_towards_the_robot_is_braked_for_within_the_limit() 
     assert max(steps) <= ROBOT.max_accel + 0.01
 
 
-def _pass_a_bystander(margin: float, jump_every: int = 7) -> float:
+def _pass_a_bystander(margin: float, jump_every: int = 7, jump: float = 0.08) -> float:
     """The robot follows at 0.5 m/s past a bystander standing 1 m aside, 3.5 m ahead; every
-    ``jump_every`` ticks his perceived position jumps 8 cm nearer for a tick (range noise while he
+    ``jump_every`` ticks his perceived position jumps ``jump`` (8 cm) nearer for a tick (range noise while he
     waves, the e-stop family's missions). The stack's plan (decel share, jerk, gap ``margin``) is the
     smoother's ceiling and the governor governs. Returns the largest speed step [m/s²]."""
     from agribot.control.safety import PersonGap, SafetyGovernor
@@ -276,7 +276,7 @@ def _pass_a_bystander(margin: float, jump_every: int = 7) -> float:
     sm.v = sm.target = sm.wanted = v
     worst = 0.0
     for k in range(60):
-        seen = x - (0.08 if k % jump_every == 0 else 0.0)
+        seen = x - (jump if k % jump_every == 0 else 0.0)
         people = [PersonGap(seen, -1.0)]
         ceiling = gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk, margin)
         cmd, _ = sm.smooth(0.5, 0.0, dt, ceiling=ceiling)
@@ -289,11 +289,13 @@ def _pass_a_bystander(margin: float, jump_every: int = 7) -> float:
 
 
 def test_a_plan_margin_brakes_for_a_jumping_gap_within_the_limit() -> None:
-    """With ``plan_gap_margin`` 0.1 m the smoother brakes for the near-people cap at its limit although
-    the perceived gap jumps; planned on the perceived gap alone (the default), the governor's cap (at
-    the full deceleration) cuts a jump past the limit."""
-    assert _pass_a_bystander(0.1) <= ROBOT.max_accel + 0.01
-    assert _pass_a_bystander(Smoothing().plan_gap_margin) > ROBOT.max_accel + 0.01
+    """With ``plan_gap_margin`` (0.05 m by default, or 0.1 m) the smoother brakes for the near-people
+    cap at its limit although the perceived gap jumps 7-8 cm; planned on the perceived gap alone, the
+    governor's cap (at the full deceleration) cuts such a jump past the limit."""
+    for jump in (0.07, 0.08):
+        assert _pass_a_bystander(Smoothing().plan_gap_margin, jump=jump) <= ROBOT.max_accel + 0.01
+        assert _pass_a_bystander(0.1, jump=jump) <= ROBOT.max_accel + 0.01
+        assert _pass_a_bystander(0.0, jump=jump) > ROBOT.max_accel + 0.01
 
 
 def test_the_plan_margin_moves_the_near_cap_but_not_the_braking_envelope() -> None:
@@ -400,3 +402,4 @@ def test_the_ride_figures_can_name_the_ceiling_behind_a_step() -> None:
     assert not sm.cut
     sm.smooth(0.6, 0.0, 0.1, ceiling=0.2)  # someone first seen inside the radius: the cap holds at once
     assert sm.cut
+

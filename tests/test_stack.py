@@ -95,3 +95,66 @@ def test_a_ceiling_cut_is_named_with_who_came_into_view(wave: Wave) -> None:
     assert stack.ceiling_cut(1.0, [worker, seen]) == "ceiling: near-people cap, someone newly seen"
     inside = PersonGap(front + 1.0, -1.0)
     assert stack.ceiling_cut(1.0, [worker, inside]) == "ceiling: near-people cap, someone newly inside the near radius"
+
+
+def test_the_end_of_a_loading_approach_is_braked_not_cut(wave: Wave) -> None:
+    """She stops loading 0.46 m from the robot's front (inside ``min_gap``) while it creeps towards
+    her at 0.12 m/s: her gap keeps the loading approach (the governor still enforces
+    ``loading_gap``) and the ceiling falls at the deceleration limit, 0.08 m/s per tick, to the
+    standstill; once the robot stands, the hold is over and ``min_gap`` is hers again. Nothing is
+    held where losing the approach cuts nothing: from 0.08 m/s (a stop within the limit) or 3 m
+    away (a one-tick "loading" while following her)."""
+    from agribot.control.safety import PersonGap
+
+    config, _ = wave
+    stack = RobotStack(config)
+    front, dt = config.robot.length / 2.0, 0.1
+    loading = PersonGap(front + 0.46, 0.0, loading_approach=True, followed=True)
+    done = PersonGap(front + 0.46, 0.0, followed=True)
+    stack._last_gaps = [loading]
+    stack.smoother.v = 0.12
+    gaps, ceiling = stack._hold_standoff([done], dt)
+    assert gaps[0].loading_approach and ceiling == pytest.approx(0.12 - config.robot.max_accel * dt)
+    assert stack.ceiling_cut(0.05, gaps, held=ceiling) == "ceiling: loading approach ended"
+    stack._last_gaps = gaps
+    stack.smoother.v = 0.0  # the robot stands: the hold is over
+    gaps, ceiling = stack._hold_standoff([done], dt)
+    assert not gaps[0].loading_approach and ceiling == float("inf")
+    stack.smoother.v = -0.1  # backing off from her never holds it
+    stack._last_gaps = [loading]
+    assert stack._hold_standoff([done], dt) == ([done], float("inf"))
+    stack.smoother.v = 0.08
+    assert stack._hold_standoff([done], dt) == ([done], float("inf"))
+    far = PersonGap(front + 3.0, 0.0, followed=True)
+    stack._last_gaps, stack.smoother.v = [PersonGap(front + 3.0, 0.0, loading_approach=True, followed=True)], 1.0
+    assert stack._hold_standoff([far], dt) == ([far], float("inf"))
+
+
+def test_a_person_who_left_the_image_is_kept_clear_of_where_he_was_seen_and_where_he_is_predicted() -> None:
+    """A bystander last detected 1 s ago 2.4 m ahead, 1.46 m to the left, whose track has since
+    coasted 0.4 m on (a velocity from his last partial views at the image's edge): the governor's
+    people include both places, as for a track whose prediction has barely moved from its last
+    detection (kept from the first undetected tick, so it parts from the prediction gradually);
+    the locked worker's coasting (planned for by the stack itself) adds nothing."""
+    from types import SimpleNamespace
+
+    from agribot.core.contracts import Person
+    from agribot.navigation.localisation import PoseEstimate
+    from agribot.stack.glue import remembered_people
+
+    def track(tid: int, seen: tuple[float, float], now: tuple[float, float], last_seen: float) -> SimpleNamespace:
+        return SimpleNamespace(id=tid, last_seen=last_seen, position=np.array(now), seen_at=np.array(seen))
+
+    him = track(3, (2.4, 1.46), (2.8, 1.46), 9.0)
+    her = track(1, (2.0, 0.0), (2.5, 0.0), 9.0)
+    still = track(4, (4.0, -1.0), (4.05, -1.0), 9.0)
+    tracker = SimpleNamespace(confirmed=lambda: [him, her, still])
+    pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
+    seen = [Person(3, 2.8, 1.46, True), Person(1, 2.5, 0.0, True), Person(4, 4.05, -1.0, True)]
+    nearby = remembered_people(tracker, pose, 10.0, seen, exclude=1)  # type: ignore[arg-type]
+    assert nearby == [pytest.approx((2.4, 1.46)), pytest.approx((4.0, -1.0))]
+    lost = remembered_people(tracker, pose, 10.0, [], exclude=1)  # type: ignore[arg-type]
+    assert lost == [pytest.approx((2.8, 1.46)), pytest.approx((2.4, 1.46)), pytest.approx((2.5, 0.0)),
+                    pytest.approx((4.05, -1.0)), pytest.approx((4.0, -1.0))]  # fmt: skip
+    him.last_seen = 10.0  # detected this tick: nothing but the track itself
+    assert remembered_people(tracker, pose, 10.0, seen, exclude=1) == [pytest.approx((4.0, -1.0))]  # type: ignore[arg-type]

@@ -118,6 +118,7 @@ class Track:
     signature: np.ndarray | None = None  # running mean of its descriptors (6,), NaN for parts never seen
     looks: int = 0  # detections with a descriptor folded into ``signature``
     seen_with: frozenset[int] = frozenset()  # tracks detected on the same tick as this one (other people)
+    seen_at: np.ndarray | None = None  # world (x, y) [m] of the smoothed position at the latest detection
 
     @property
     def position(self) -> np.ndarray:
@@ -233,6 +234,7 @@ class PersonTracker:
                 if tr.fuser is not None:
                     tr.anchor = ob.world.copy()
             seen.add(tid)
+            self.tracks[tid].seen_at = self.tracks[tid].position
             self.tracks[tid].appearance = ob.appearance
             self._remember_look(self.tracks[tid], ob.appearance)
             self.tracks[tid].person_votes[ob.person] += 1

@@ -78,15 +78,30 @@ def people_in_view(tracker: PersonTracker, pose: PoseEstimate, t: float) -> list
 
 
 def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, people: list[Person],
-                      ring: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:  # fmt: skip
+                      ring: tuple[tuple[float, float], ...] = (), exclude: int | None = None,
+                      ) -> list[tuple[float, float]]:  # fmt: skip
     """People the robot knows of but does not see now, robot frame (x, y) [m]: tracks lost within
     ``SAFETY_MEMORY`` where they were last tracked (a camera-only robot must not forget someone who
-    stepped out of view), then safety-ring returns (360°) not within ``RING_MERGE`` of anyone known."""
+    stepped out of view); for every track not detected this tick (but ``exclude``, the locked
+    worker, whose coasting the stack plans for itself) also where it was when last detected
+    (someone who left the image may have stopped there, or walked on as predicted: the governor
+    keeps clear of both; a bystander's velocity from his last, partial views at the image's edge
+    carried his track along with the robot while he stood, 0.3 m from where he was, and the 360°
+    ring's return cut the robot past its limit: eval seed 117023). That place is kept from the
+    first tick the track goes undetected, where it coincides with the prediction, so it parts from
+    it gradually instead of appearing at once (a threshold of 0.15 m apart made it appear 0.51 m
+    from the robot's outline and stopped a creep in one tick: eval seed 118150). Then safety-ring
+    returns (360°) not within ``RING_MERGE`` of anyone known."""
     seen = {p.track_id for p in people}
     nearby: list[tuple[float, float]] = []
     for tr in tracker.confirmed():
-        if tr.id not in seen and t - tr.last_seen <= SAFETY_MEMORY:
+        if t - tr.last_seen > SAFETY_MEMORY:
+            continue
+        if tr.id not in seen:
             x, y = world_to_robot(tr.position, pose)
+            nearby.append((float(x), float(y)))
+        if tr.id != exclude and tr.last_seen < t and tr.seen_at is not None:
+            x, y = world_to_robot(tr.seen_at, pose)
             nearby.append((float(x), float(y)))
     known = [(p.x, p.y) for p in people] + nearby
     for x, y in ring:

@@ -8,7 +8,7 @@ import sys
 import time
 import weakref
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -402,7 +402,7 @@ class RobotStack:
         clock.lap("recognisers")
 
         people = people_in_view(self.tracker, pose, t)
-        nearby = remembered_people(self.tracker, pose, t, people, frame.proximity)
+        nearby = remembered_people(self.tracker, pose, t, people, frame.proximity, exclude=locked_before)
         doubt, owners = identity_evidence(self.identity, self.tracker, t, locked_before,
                                           self.config.authority.identity_check)  # fmt: skip
         snap = Snapshot(
@@ -427,11 +427,12 @@ class RobotStack:
         followed = next((p for p in people if p.track_id == locked), None)
         receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
+        gaps, held = self._hold_standoff(gaps, dt)
         loss = self._loss_ceiling(mode, locked, t, dt)
-        ahead = min(self.governor.speed_limit(1.0, gaps, *self._plan), loss)
-        back = min(self.governor.speed_limit(-1.0, gaps, *self._plan), loss)
+        ahead = min(self.governor.speed_limit(1.0, gaps, *self._plan), loss, held)
+        back = min(self.governor.speed_limit(-1.0, gaps, *self._plan), loss, held)
         v, w = self.smoother.smooth(v, w, dt, ceiling=ahead, reverse_ceiling=back)
-        cut = self.ceiling_cut(v, gaps, loss) if self.smoother.cut else ""
+        cut = self.ceiling_cut(v, gaps, loss, held) if self.smoother.cut else ""
         self._last_gaps = gaps
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
@@ -451,6 +452,32 @@ class RobotStack:
                            detections=tuple(views), snapshot=snap, pose=pose,
                            times=dict(clock.laps) if clock.enabled else {}, ceiling_cut=cut)  # fmt: skip
 
+    def _hold_standoff(self, gaps: list[PersonGap], dt: float) -> tuple[list[PersonGap], float]:
+        """The loading approach's end, braked rather than cut: when the followed worker's gap loses
+        the loading approach (her activity left loading) while the robot is still driving towards
+        her and her envelope without it would cut the robot past its deceleration limit, her gap
+        keeps it until the robot stands, and the speed ceiling [m/s] falls at the deceleration limit
+        to that standstill; ``inf`` otherwise (a one-tick "loading" 3 m ahead holds nothing). The
+        governor meanwhile enforces ``loading_gap`` as before -- without the hold the envelope's
+        limit jumped to ``min_gap`` plus ``perception_margin`` in one tick, a gap she was already
+        inside, and it cut 0.08-0.12 m/s to zero at once (eval seeds 117012, 117126). Braking at
+        the limit from the creep of the final approach takes at most a few ticks and a centimetre."""
+        v = self.smoother.v
+        her = next((i for i, p in enumerate(gaps) if p.followed), None)
+        was = next((p for p in self._last_gaps if p.followed), None)
+        if her is None or was is None or not was.loading_approach or gaps[her].loading_approach:
+            return gaps, math.inf
+        p = gaps[her]
+        if v * p.x <= 0.0:  # standing, or driving away from her: the hold is over
+            return gaps, math.inf
+        c = self.config
+        decel = c.smoothing.max_decel if c.smoothing.max_decel is not None else c.robot.max_accel
+        floor = max(abs(v) - decel * dt, 0.0)
+        if self.governor.speed_limit(v, [p]) >= floor:  # her envelope without the approach cuts nothing
+            return gaps, math.inf
+        gaps = [*gaps[:her], replace(p, loading_approach=True), *gaps[her + 1:]]
+        return gaps, floor
+
     def _loss_ceiling(self, mode: Mode, locked: int | None, t: float, dt: float) -> float:
         """The speed ceiling [m/s] of a followed worker's point carried by prediction
         (:attr:`agribot.config.robot.Smoothing.plan_target_loss`): the speed from which the robot
@@ -466,17 +493,17 @@ class RobotStack:
         decel = c.smoothing.max_decel if c.smoothing.max_decel is not None else c.robot.max_accel
         return decel * (left + dt)
 
-    def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf) -> str:
+    def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf, held: float = math.inf) -> str:
         """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
         figures: "ceiling: near-people cap" or "ceiling: braking envelope", with ", someone newly
         inside the near radius" when more people are inside it than last tick, else ", someone
         newly seen" when more people are seen at all (a person first seen close -- out of the
         camera's side, from behind a crop -- whose cap holds at once: nothing could plan for
-        her); "ceiling: target coasting" when ``loss`` (:meth:`_loss_ceiling`) was the lower one.
-        Run only on a cut."""
+        her); "ceiling: target coasting" when ``loss`` (:meth:`_loss_ceiling`) was the lower one,
+        "ceiling: loading approach ended" when ``held`` (:meth:`_hold_standoff`) was. Run only on a cut."""
         limit, rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *self._plan)
-        if loss < limit:
-            return "ceiling: target coasting"
+        if min(loss, held) < limit:
+            return "ceiling: target coasting" if loss <= held else "ceiling: loading approach ended"
         rule = rule or "speed limit"
         r, radius = self.config.robot, self.config.safety.near_radius
 
