@@ -88,7 +88,13 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "and the clearly seen joints' anchor followed, checked on tune seeds 0-59); eval seeds 116000-116209 "
             "were reported on (with the previous stop's code and two stages of this one), then 116001 looked into "
             "(a young track of hers merged back in 0.6 s: the healed-split count followed); eval seeds "
-            "117000-117209 were reported on (this code); eval seeds from 118000 were never used")  # fmt: skip
+            "117000-117209 were reported on (the previous stop's code), then all 13 of their steps beyond the "
+            "acceleration limit replayed and the fixes checked on them (plan_gap_margin 0.05, the last-detected "
+            "place of undetected tracks, the obstacle rule's approach share, the held loading approach), with tune "
+            "seeds 0-29 of the harvest family (a creep for the stand-off's last centimetres tried and dropped); "
+            "eval seeds 118000-118209 were reported on (an earlier form of the last-detected place), then 118150 "
+            "and 118164 looked into (that place kept from the first undetected tick followed); eval seeds "
+            "119000-119209 were reported on (this code); eval seeds from 120000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
