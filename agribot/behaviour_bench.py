@@ -94,7 +94,8 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "seeds 0-29 of the harvest family (a creep for the stand-off's last centimetres tried and dropped); "
             "eval seeds 118000-118209 were reported on (an earlier form of the last-detected place), then 118150 "
             "and 118164 looked into (that place kept from the first undetected tick followed); eval seeds "
-            "119000-119209 were reported on (this code); eval seeds from 120000 were never used")  # fmt: skip
+            "119000-119209 were reported on (this code); eval seeds 120000-120209 were reported on (this code, and "
+            "with a slower-falling receding allowance, not taken); eval seeds from 121000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
