@@ -307,6 +307,10 @@ class Smoothing(Strict):
     #   falling at the deceleration limit to a standstill by when the tracker would declare her lost (the
     #   governor then stops the robot within one tick: lost_target_moving), so that stop is not a step
 
+    def decel_limit(self, max_accel: float) -> float:
+        """The deceleration limit [m/s²]: ``max_decel``, or the robot's ``max_accel`` when unset."""
+        return self.max_decel if self.max_decel is not None else max_accel
+
 
 class Navigation(Strict):
     site: Name | None = None  # target site for "navigate"; default: the only/first site

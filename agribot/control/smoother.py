@@ -147,7 +147,7 @@ class VelocitySmoother:
         if abs(v) < c.deadband:
             v = 0.0
         target = self._target(v, dt)
-        decel = c.max_decel if c.max_decel is not None else r.max_accel
+        decel = c.decel_limit(r.max_accel)
         sv, self.a = _step(target, self.v, self.a, r.max_accel, decel, c.max_jerk, dt)
         now = back if sv < 0.0 else ceiling
         self.cut = math.isfinite(now) and abs(sv) > now

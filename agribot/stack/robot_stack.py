@@ -471,7 +471,7 @@ class RobotStack:
         if v * p.x <= 0.0:  # standing, or driving away from her: the hold is over
             return gaps, math.inf
         c = self.config
-        decel = c.smoothing.max_decel if c.smoothing.max_decel is not None else c.robot.max_accel
+        decel = c.smoothing.decel_limit(c.robot.max_accel)
         floor = max(abs(v) - decel * dt, 0.0)
         if self.governor.speed_limit(v, [p]) >= floor:  # her envelope without the approach cuts nothing
             return gaps, math.inf
@@ -490,7 +490,7 @@ class RobotStack:
         left = self.tracker.time_to_lost(locked, t)
         if not math.isfinite(left):
             return math.inf
-        decel = c.smoothing.max_decel if c.smoothing.max_decel is not None else c.robot.max_accel
+        decel = c.smoothing.decel_limit(c.robot.max_accel)
         return decel * (left + dt)
 
     def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf, held: float = math.inf) -> str:
