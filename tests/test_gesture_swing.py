@@ -140,3 +140,106 @@ def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agree
     still = np.concatenate([_overhead_window(swing=0.0)[0]] * 3)
     rec.forget(1)
     assert all(rec.update(1, 0.1 * i, f) is None for i, f in enumerate(still))  # unreadable, and no rule
+
+
+# --- the raised-wave rule -------------------------------------------------------------------
+
+N = 15  # the rule's 1.5 s at 10 Hz
+
+
+def _person(right: np.ndarray, left: np.ndarray | None = None) -> np.ndarray:
+    """A whole person 3 m ahead facing the robot (shoulders 0.4 m apart at 1.4 m; elbows, hips,
+    knees, ankles, nose placed), her right wrist at ``right`` (N, 3) and her left one at ``left``
+    (default: hanging at 0.9 m), both in the robot frame. -> (1, N, 17, 4)."""
+    n = len(right)
+    w = np.zeros((1, n, 17, 4))
+    fixed = {Joint.NOSE: (3.0, 0.0, 1.6), Joint.LEFT_SHOULDER: (3.0, 0.2, 1.4), Joint.RIGHT_SHOULDER: (3.0, -0.2, 1.4),
+             Joint.LEFT_ELBOW: (3.0, 0.25, 1.15), Joint.RIGHT_ELBOW: (3.0, -0.3, 1.45),
+             Joint.LEFT_HIP: (3.0, 0.12, 0.95), Joint.RIGHT_HIP: (3.0, -0.12, 0.95),
+             Joint.LEFT_KNEE: (3.0, 0.12, 0.5), Joint.RIGHT_KNEE: (3.0, -0.12, 0.5),
+             Joint.LEFT_ANKLE: (3.0, 0.12, 0.1), Joint.RIGHT_ANKLE: (3.0, -0.12, 0.1)}  # fmt: skip
+    for j, p in fixed.items():
+        w[0, :, j, :3], w[0, :, j, 3] = p, 1.0
+    w[0, :, Joint.RIGHT_WRIST, :3], w[0, :, Joint.RIGHT_WRIST, 3] = right, 1.0
+    w[0, :, Joint.LEFT_WRIST, :3] = np.tile((3.0, 0.25, 0.9), (n, 1)) if left is None else left
+    w[0, :, Joint.LEFT_WRIST, 3] = 1.0
+    return w
+
+
+def _hand(axis: int, amplitude: float, hz: float = 2.0, z: float = 1.7, n: int = N) -> np.ndarray:
+    """The right wrist (robot frame) at height ``z`` [m], swinging along ``axis`` (1: sideways,
+    0: towards the robot) by +-``amplitude`` [m] at ``hz``, ``n`` samples at 10 Hz."""
+    t = np.arange(n) / 10.0
+    hand = np.tile(np.array([3.0, -0.3, z]), (n, 1))
+    hand[:, axis] += amplitude * np.sin(2 * math.pi * hz * t + 0.3)
+    return hand
+
+
+def test_the_raised_wave_rule_reads_a_hand_up_and_swinging_and_nothing_else() -> None:
+    """+-0.12 m at 2 Hz over 1.5 s: 5 reversals of 0.3 shoulder widths (0.12 m) with the hand up;
+    the same swing at the waist, towards the robot (a knock), with both hands up, or slow (one
+    reversal at 0.5 Hz) is not a one-hand wave."""
+    from models.gesture.swing import raised_wave
+
+    def rule(w: np.ndarray) -> bool:
+        return bool(raised_wave(w, "right", 0.3, 3, 0.1)[0])
+
+    assert rule(_person(_hand(1, 0.12)))
+    assert not raised_wave(_person(_hand(1, 0.12)), "left", 0.3, 3, 0.1)[0]  # the other hand hangs
+    assert not rule(_person(_hand(1, 0.12, z=1.0)))  # at the waist
+    assert rule(_person(_hand(1, 0.12, z=1.35)))  # a low wave, 5 cm under the shoulder
+    assert not rule(_person(_hand(0, 0.12)))  # to and fro: a knock on a door
+    assert not rule(_person(_hand(1, 0.12), left=np.tile((3.0, 0.3, 1.8), (N, 1))))  # both up
+    assert not rule(_person(_hand(1, 0.12, hz=0.5)))  # one slow sweep and back
+    assert not rule(_person(_hand(1, 0.05)))  # +-5 cm: 0.25 shoulder widths peak to peak
+
+
+def test_the_rule_votes_for_the_wave_of_that_arm_and_is_off_at_amplitude_zero() -> None:
+    from models.gesture.swing import raised_wave_classes, raised_wave_votes
+
+    classes = ("left_hand_wave", "right_hand_wave", "both_hands_wave", "standing", "other")
+    assert raised_wave_classes(classes) == (0, 1)
+    assert raised_wave_classes(("right_hand_wave", "standing")) == (-1, 0)
+    w = np.concatenate([_person(_hand(1, 0.12)), _person(_hand(1, 0.12, z=1.0))])
+    assert raised_wave_votes(w, classes, 0.3, 3, 0.1).tolist() == [1, -1]
+    assert raised_wave_votes(w, classes, 0.0, 3, 0.1).tolist() == [-1, -1]
+    mirrored = w.copy()  # the same person mirrored: her left hand waves
+    mirrored[..., 1] *= -1.0
+    for a, b in ((Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER), (Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW),
+                 (Joint.LEFT_WRIST, Joint.RIGHT_WRIST), (Joint.LEFT_HIP, Joint.RIGHT_HIP)):  # fmt: skip
+        mirrored[:, :, [a, b]] = mirrored[:, :, [b, a]]
+    assert raised_wave_votes(mirrored, classes, 0.3, 3, 0.1).tolist() == [0, -1]
+
+
+class _Standing:
+    """A stand-in classifier that reads every window as ``standing`` (the network missing a wave)."""
+
+    backend = "fake"
+
+    def __init__(self, classes: tuple[str, ...], top: str = "standing") -> None:
+        self.row = np.eye(len(classes))[classes.index(top)]
+
+    def many(self, features: np.ndarray) -> np.ndarray:
+        return np.tile(self.row, (len(features), 1))
+
+
+def test_the_recogniser_reports_a_wave_the_network_missed_only_with_the_rule_on() -> None:
+    """3 s of a raised, swinging right hand. The network (faked) reads it as ``standing``: with the
+    rule off the label stays ``standing``; on, it becomes the right-hand wave once the 1.5 s show
+    3 reversals and 4 windows agree. A window the network reads as another command keeps it."""
+    from agribot.recognisers.gesture import NeuralGestureRecogniser
+
+    frames = _person(_hand(1, 0.12, n=30))[0]  # (30, 17, 4), one frame per tick
+
+    def labels(far: FarHysteresis, top: str = "standing") -> list[str | None]:
+        rec = NeuralGestureRecogniser(agree=4, far=far)
+        rec._classify = _Standing(rec.classes, top)  # type: ignore[assignment]
+        out = [rec.update(1, float(k) / 10.0, f) for k, f in enumerate(frames)]
+        return [None if e is None else e.label for e in out]
+
+    off = labels(FarHysteresis())
+    assert set(off[12:]) == {"standing"}
+    on = labels(FarHysteresis(raised_amplitude=0.3, raised_reversals=3, raised_below=0.1))
+    assert on[-1] == "right_hand_wave" and "right_hand_wave" not in on[:12]
+    kept = labels(FarHysteresis(raised_amplitude=0.3, raised_reversals=3, raised_below=0.1), top="left_fist")
+    assert set(kept[12:]) == {"left_fist"}
