@@ -42,15 +42,7 @@ from models.gesture.features import (
     window_features,
 )
 from models.gesture.lstm import GestureModel, load_model
-from models.gesture.swing import (
-    SWING_SAMPLES,
-    allowed,
-    overhead_class,
-    overhead_wave,
-    raised_wave_votes,
-    swing_arms,
-    swing_counts,
-)
+from models.gesture.swing import SWING_SAMPLES, allowed, overhead_class, overhead_wave, swing_arms, swing_counts
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "weights" / "gesture.pt"
 HISTORY_S = 1.8  # ring buffer length [s]: the swing check's 1.5 s (the network's window is 1 s) plus slack
@@ -84,13 +76,6 @@ class FarHysteresis:
     #: share of the last k windows that must vote for a new label (1: all k, consecutively; less:
     #: one look-alike window among a wave's does not restart the count)
     agree_share: float = 1.0
-    #: the raised-wave rule (:func:`models.gesture.swing.raised_wave`): a window the network
-    #: reads as a non-command class votes for a one-hand wave when that raised wrist reversed its
-    #: sideways motion ``raised_reversals`` times by ``raised_amplitude`` shoulder widths, raised
-    #: meaning at most ``raised_below`` [m] under its shoulder; amplitude 0: the rule off
-    raised_amplitude: float = 0.0
-    raised_reversals: int = 3
-    raised_below: float = 0.1
 
     def agree_at(self, distance: float, agree: int = AGREE) -> int:
         """Agreeing windows a new label needs at ``distance`` [m] (``agree`` when near)."""
@@ -103,9 +88,7 @@ class FarHysteresis:
         s = meta.get("streaming", {})
         return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)),
                    float(s.get("very_far_m", math.inf)), int(s.get("very_far_agree", AGREE)),
-                   float(s.get("swing_amplitude", 0.0)), float(s.get("agree_share", 1.0)),
-                   float(s.get("raised_amplitude", 0.0)), int(s.get("raised_reversals", 3)),
-                   float(s.get("raised_below", 0.1)))  # fmt: skip
+                   float(s.get("swing_amplitude", 0.0)), float(s.get("agree_share", 1.0)))  # fmt: skip
 
 
 class LabelHysteresis:
@@ -231,7 +214,6 @@ class NeuralGestureRecogniser:
         self._swing_arms = swing_arms(self.classes)
         self._swing_checked = self.far.swing_amplitude > 0.0 and bool((self._swing_arms >= 0).any())
         self._overhead = overhead_class(self.classes)  # read by rule in windows the network cannot read
-        self._raised_on = self.far.raised_amplitude > 0.0
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
         self._tracks: dict[int, _Track] = {}
@@ -274,15 +256,8 @@ class NeuralGestureRecogniser:
         swing_ok = None
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))
-            read = [(track, t) for (_, track, t, _), ok in zip(due, readable, strict=True) if ok]
-            waved = self._raised_votes(read, probs) if self._raised_on else None
-            swing_ok = self._swing_gate(read, probs) if self._swing_checked else None
-            if waved is not None and (waved >= 0).any():
-                rows = np.flatnonzero(waved >= 0)
-                probs[rows] = 0.0  # the rule's windows: all on the wave it read (as overhead_wave's)
-                probs[rows, waved[rows]] = 1.0
-                if swing_ok is not None:
-                    swing_ok[rows] = True
+            swing_ok = self._swing_gate([(track, t) for (_, track, t, _), ok in zip(due, readable, strict=True)
+                                         if ok], probs) if self._swing_checked else None  # fmt: skip
         k = 0
         for (i, track, t, _), ok, up, dist in zip(due, readable, overhead, distance, strict=True):
             if not ok and not up:
@@ -312,19 +287,6 @@ class NeuralGestureRecogniser:
         p = np.zeros(len(self.classes))
         p[self._overhead] = 1.0
         return p
-
-    def _raised_votes(self, due: Sequence[tuple[_Track, float]], probs: np.ndarray) -> np.ndarray:
-        """(N,) int: the one-hand wave class the raised-wave rule reads in each readable window
-        (its track and time; :func:`~models.gesture.swing.raised_wave_votes` over the last
-        :data:`~models.gesture.swing.SWING_SAMPLES`), -1 for none. Only windows whose top class
-        is a non-command class are measured: the rule never overrides another command."""
-        out = np.full(len(probs), -1, dtype=int)
-        need = np.flatnonzero(np.isin(np.argmax(probs, axis=1), self._idle))
-        if len(need):
-            f = self.far
-            longer = np.stack([self._window(*due[j], SWING_SAMPLES) for j in need])
-            out[need] = raised_wave_votes(longer, self.classes, f.raised_amplitude, f.raised_reversals, f.raised_below)
-        return out
 
     def _swing_gate(self, due: Sequence[tuple[_Track, float]], probs: np.ndarray) -> np.ndarray | None:
         """(N, C) classes each readable window (its track and time) may vote for (the swing

@@ -40,13 +40,7 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    synthetic false commands per 10 min *plus* real ones per minute (each against its 0.5
    target; :func:`both_false`) among those where no command loses more than ``SWING_BUDGET``
    (0) of its detection against stage 2's point (:func:`keeps_each_command`: per command, as
-   the check acts on the waves alone);
-7. stage 4: on top of it, the raised-wave rule (:func:`models.gesture.swing.raised_wave`, or
-   none) from :data:`RAISED_GRID`: the point whose rule *alone* fires the most real waves of the
-   training subjects (:func:`rule_alone_detection`; the network has trained on them, so what the
-   rule adds for a stranger shows only alone) among those adding at most
-   :data:`RAISED_FALSE_BUDGET` to stage 3's false commands (:func:`both_false`) and keeping
-   every command's detection (:func:`choose_raised`).
+   the check acts on the waves alone).
 
 Deterministic for a seed. Run by ``agribot train gesture`` (result stored in the weights'
 ``meta["streaming"]``), or alone on existing weights: ``agribot train gesture --calibrate-only``.
@@ -69,7 +63,7 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.swing import SWING_SAMPLES, allowed, raised_wave_votes, swing_arms, swing_counts
+from models.gesture.swing import SWING_SAMPLES, allowed, swing_arms, swing_counts
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
     OBEY_WITHIN_S,
@@ -94,9 +88,6 @@ VERY_FAR_GRID_M = (8.0, 8.5, 9.0)
 VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
 SWING_GRID = (0.0, 0.15, 0.25, 0.35, 0.5)  # swing check thresholds [shoulder widths]; 0: no check
 AGREE_SHARE_GRID = (1.0, 0.8, 0.7)  # share of the last k windows a new label needs (1: k consecutive)
-#: the raised-wave rule's (amplitude [shoulder widths], reversals, below [m]) points (stage 4)
-RAISED_GRID = tuple((a, r, b) for a in (0.2, 0.3, 0.4, 0.5) for r in (2, 3) for b in (0.0, 0.1, 0.2))
-RAISED_FALSE_BUDGET = 0.1  # false commands the rule may add (stage 4, in :func:`both_false`'s units)
 
 
 @dataclass(frozen=True)
@@ -113,15 +104,11 @@ class Recorded:
     #: (:func:`models.gesture.swing.swing_counts`)
     swings: dict[float, np.ndarray] = field(default_factory=dict)
     real: bool = False  # a real recording (UTD-MHAD training subject), not a synthetic stream
-    #: per point of :data:`RAISED_GRID`, the (W,) one-hand wave class the raised-wave rule reads in
-    #: each window, -1 none (:func:`models.gesture.swing.raised_wave_votes`)
-    raised: dict[tuple[float, int, float], np.ndarray] = field(default_factory=dict)
 
 
-def _windows(clf: StreamingClassifier, classes: Sequence[str], frames: np.ndarray, label: str | None,
+def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
              onset: float = 0.0) -> Recorded:  # fmt: skip
     """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier."""
-    n_classes = len(classes)
     T = WINDOW_SAMPLES
     w = np.stack([frames[i:i + T] for i in range(len(frames) - T + 1)])
     ok = arms_readable(w)
@@ -134,8 +121,7 @@ def _windows(clf: StreamingClassifier, classes: Sequence[str], frames: np.ndarra
     history[:max(lead, 0), :, 3] = 0.0
     longer = np.stack([history[i:i + SWING_SAMPLES] for i in range(len(w))])
     swings = {a: swing_counts(longer, a) for a in SWING_GRID if a > 0.0}
-    raised = {key: raised_wave_votes(longer, classes, *key) for key in RAISED_GRID}
-    return Recorded(p, window_distance(w), label, onset, swings, raised=raised)
+    return Recorded(p, window_distance(w), label, onset, swings)
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -144,13 +130,13 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
     """The calibration streams and clips (training subjects only, synthetic and real), classified once."""
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
-    clf, classes = model.streaming(), model.classes
+    clf, n_classes = model.streaming(), len(model.classes)
     out = []
     for ki, kind in enumerate(STREAM_KINDS):
         for j in range(streams):
             rng = np.random.default_rng([seed, stream, 6, ki, j])
             _, frames, _ = idle_stream(kind, seconds, rng, subjects[int(rng.integers(0, n_subjects))])
-            out.append(_windows(clf, classes, frames, None))
+            out.append(_windows(clf, n_classes, frames, None))
     cmap = default_command_map()
     for ci, label in enumerate(model.classes):
         if label not in cmap:
@@ -158,11 +144,11 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
         for k in range(clips):
             frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects,
                                             ATTEMPT_HOLD_S)  # fmt: skip
-            out.append(_windows(clf, classes, frames, label, onset))
-    return out + real_sequences(clf, classes, real_root)
+            out.append(_windows(clf, n_classes, frames, label, onset))
+    return out + real_sequences(clf, n_classes, model.classes, real_root)
 
 
-def real_sequences(clf: StreamingClassifier, classes: Sequence[str],
+def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[str],
                    root: str | os.PathLike[str] | None = None,
                    subjects: Sequence[int] | None = None) -> list[Recorded]:  # fmt: skip
     """Every real UTD-MHAD clip of the *training* subjects s1-s5 as the real-data eval streams
@@ -179,15 +165,14 @@ def real_sequences(clf: StreamingClassifier, classes: Sequence[str],
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        out.append(replace(_windows(clf, classes, padded(clip.frames), label, LEAD_IN_S), real=True))
+        out.append(replace(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S), real=True))
     return out
 
 
 def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: CommandGate,
            agree: int = AGREE) -> list[tuple[float, str]]:  # fmt: skip
     """(time [s], gesture) of the commands that fire on ``seq`` (recogniser hysteresis with the
-    swing check at ``far.swing_amplitude`` and the raised-wave rule at ``far.raised_*`` +
-    runtime gate)."""
+    swing check at ``far.swing_amplitude`` + runtime gate)."""
     hyst = LabelHysteresis(agree, far, idle_indices(classes))
     flt = CommandGateFilter(gate, default_command_map())
     ok = None
@@ -195,22 +180,10 @@ def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: Comm
         if far.swing_amplitude not in seq.swings:
             raise ValueError(f"swing threshold {far.swing_amplitude} was not recorded (grid {SWING_GRID})")
         ok = allowed(seq.swings[far.swing_amplitude], swing_arms(classes))
-    waved = None
-    if far.raised_amplitude > 0.0:
-        key = (far.raised_amplitude, far.raised_reversals, far.raised_below)
-        if key not in seq.raised:
-            raise ValueError(f"raised-wave point {key} was not recorded (grid {RAISED_GRID})")
-        waved = seq.raised[key]
-    idle = idle_indices(classes)
     fired = []
     for i, (p, d) in enumerate(zip(seq.probs, seq.distance, strict=True)):
         t = i / RATE_HZ
-        votable = None if ok is None else ok[i]
-        if waved is not None and waved[i] >= 0 and not np.isnan(p[0]) and int(np.argmax(p)) in idle:
-            p = np.zeros(len(p))  # the rule's window, as the recogniser makes it
-            p[waved[i]] = 1.0
-            votable = None
-        c = hyst.step(None if np.isnan(p[0]) else p, float(d), votable)
+        c = hyst.step(None if np.isnan(p[0]) else p, float(d), None if ok is None else ok[i])
         ev = flt.update(0, None if c is None else Estimate(classes[c], float(p[c]), t), t)
         if ev is not None:
             fired.append((t, ev.gesture))
@@ -258,8 +231,7 @@ def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis)
     r = score(seqs, classes, far)
     return {"far_m": far.far_m, "far_agree": far.far_agree, "margin": far.margin, "very_far_m": far.very_far_m,
             "very_far_agree": far.very_far_agree, "swing_amplitude": far.swing_amplitude,
-            "agree_share": far.agree_share, "raised_amplitude": far.raised_amplitude,
-            "raised_reversals": far.raised_reversals, "raised_below": far.raised_below,
+            "agree_share": far.agree_share,
             **_rounded(r)}  # fmt: skip
 
 
@@ -291,40 +263,6 @@ def _fewest_false(points: list[dict[str, Any]], floor: float, key: Callable[[dic
                                   -g["far_m"]))  # fmt: skip
 
 
-def rule_alone_detection(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis) -> float:
-    """Share of the real command clips (:attr:`Recorded.real`) whose command fires when every
-    readable window the network reads is taken as ``standing`` and only the raised-wave rule
-    votes: the rule as a detector in its own right. The network has trained on these subjects
-    and fires nearly all their waves, so what the rule adds for a stranger shows only alone."""
-    standing = list(classes).index("standing")
-    hits = []
-    for s in seqs:
-        if not s.real or s.label is None:
-            continue
-        probs = np.where(np.isnan(s.probs[:, :1]), np.nan, np.eye(len(classes))[standing])
-        fired = replay(replace(s, probs=probs), classes, far, CommandGate())
-        hits.append(any(g == s.label and t - s.onset <= OBEY_WITHIN_S + 1e-9 for t, g in fired))
-    return float(np.mean(hits)) if hits else 0.0
-
-
-def choose_raised(seqs: Sequence[Recorded], classes: Sequence[str], base: dict[str, Any]) -> dict[str, Any]:
-    """Stage 4: the raised-wave rule's point (or none, ``base``) whose rule alone fires the most
-    real training-subject waves (:func:`rule_alone_detection`), among those adding at most
-    :data:`RAISED_FALSE_BUDGET` to :func:`both_false` and keeping every command's detection
-    (ties: fewer false commands, the larger amplitude, more reversals, the lower raise)."""
-    far = FarHysteresis(base["far_m"], int(base["far_agree"]), base["margin"], base["very_far_m"],
-                        int(base["very_far_agree"]), base["swing_amplitude"], base["agree_share"])  # fmt: skip
-    points = [{**base, "rule_alone": 0.0}]
-    for a, r, b in RAISED_GRID:
-        f = replace(far, raised_amplitude=a, raised_reversals=r, raised_below=b)
-        points.append({**_point(seqs, classes, f), "rule_alone": round(rule_alone_detection(seqs, classes, f), 4)})
-    ok = [g for g in points if both_false(g) <= both_false(base) + RAISED_FALSE_BUDGET + 1e-9
-          and keeps_each_command(g, base, 0.0)]  # fmt: skip
-    best = min(ok, key=lambda g: (-g["rule_alone"], both_false(g), -g.get("raised_amplitude", 0.0),
-                                  -g.get("raised_reversals", 0), g.get("raised_below", 0.0)))  # fmt: skip
-    return {"chosen": best, "grid": points}
-
-
 def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
               seconds: float = SECONDS, clips: int = 40,
               real_root: str | os.PathLike[str] | None = None) -> dict[str, object]:  # fmt: skip
@@ -347,20 +285,15 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
                                                             share))
                         for share in AGREE_SHARE_GRID for a in SWING_GRID for margin in MARGIN_GRID
                         if (share, a, margin) != (1.0, 0.0, stage2["margin"])]  # fmt: skip
-    stage3 = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
-                           keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
-    stage4 = choose_raised(seqs, classes, stage3)
-    best = stage4["chosen"]
+    best = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
+                         keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
     return {
         "far_m": best["far_m"], "far_agree": best["far_agree"], "margin": best["margin"],
         "very_far_m": best["very_far_m"], "very_far_agree": best["very_far_agree"],
         "swing_amplitude": best["swing_amplitude"], "agree_share": best["agree_share"],
-        "raised_amplitude": best["raised_amplitude"], "raised_reversals": best["raised_reversals"],
-        "raised_below": best["raised_below"],
         "calibration": {"seed": seed, "streams_per_kind": streams, "seconds": seconds, "clips_per_class": clips,
                         "detection_budget": DETECTION_BUDGET, "very_far_budget": VERY_FAR_BUDGET,
-                        "swing_budget": SWING_BUDGET, "raised_false_budget": RAISED_FALSE_BUDGET,
-                        "plain": _rounded(plain), "stage1": stage1, "stage2": stage2, "stage3": stage3,
-                        "chosen": best, "grid": grid, "very_far_grid": very_far, "swing_grid": swing,
-                        "raised_grid": stage4["grid"]},
+                        "swing_budget": SWING_BUDGET,
+                        "plain": _rounded(plain), "stage1": stage1, "stage2": stage2,
+                        "chosen": best, "grid": grid, "very_far_grid": very_far, "swing_grid": swing},
     }  # fmt: skip

@@ -44,7 +44,6 @@ UNKNOWN = -1  # reversal count of a window whose wrist cannot be checked
 _MIN_CONFIDENCE = 0.5
 _SCALAR_ROWS = 8  # up to this many windows the zig-zag runs in plain Python (cheaper than numpy's overhead)
 _WRIST = {"left": Joint.LEFT_WRIST, "right": Joint.RIGHT_WRIST}
-_SHOULDER = {"left": Joint.LEFT_SHOULDER, "right": Joint.RIGHT_SHOULDER}
 
 
 def sideways(windows: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
@@ -195,71 +194,3 @@ def overhead_class(classes: Sequence[str]) -> int | None:
     ``overhead=True``), or None."""
     found = [i for i, c in enumerate(classes) if c in GESTURES and GESTURES[c].overhead]
     return found[0] if found else None
-
-
-# ----------------------------------------------------------------------------- raised wave
-
-RAISED_SHARE = 0.6  # share of the last 1 s's samples the waving wrist must be seen raised in
-RAISED_OTHER = 0.3  # ... and the other wrist in fewer (both hands up is the both-hands wave's)
-RAISED_SAMPLES = round(RATE_HZ)  # the last 1 s (the network's window) decides "raised"
-
-
-def raised(windows: np.ndarray, side: str, below: float) -> np.ndarray:
-    """Per sample, whether the ``side`` wrist is seen at most ``below`` [m] under its own
-    shoulder (both seen): (N, T, 17, 4) -> (N, T) bool."""
-    w = np.asarray(windows, dtype=np.float64)
-    wr, sh = w[:, :, _WRIST[side]], w[:, :, _SHOULDER[side]]
-    seen = (wr[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wr[..., 2]) \
-        & (sh[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(sh[..., 2])  # fmt: skip
-    return seen & (np.where(seen, wr[..., 2], -np.inf) >= np.where(seen, sh[..., 2], np.inf) - below)
-
-
-def raised_wave(windows: np.ndarray, side: str, amplitude: float, n_reversals: int, below: float) -> np.ndarray:
-    """Whether each window shows the ``side`` hand raised and waving, read by geometry alone.
-
-    The network learnt a wave from five real people and synthetic ones; a stranger's wave --
-    shorter, wider, faster -- it often reads as ``other`` (issue 15: real right-hand waves of
-    the evaluation subjects fired on 0.58 of clips, where the held-out training subjects' fired
-    on 0.95). This rule reads a one-hand wave from what defines it: over the last
-    :data:`SWING_WINDOW_S` (the windows passed in, (N, T, 17, 4) robot frame) the wrist, while
-    raised (at most ``below`` [m] under its own shoulder), reverses its sideways motion
-    (:func:`sideways`, shoulder widths) at least ``n_reversals`` times by ``amplitude``; it is
-    raised in at least :data:`RAISED_SHARE` of the last second's samples and the other wrist in
-    fewer than :data:`RAISED_OTHER`. Drawing a circle or a triangle in the air, knocking on a
-    door, a throw or a swipe do not show three such reversals with the hand up (measured on
-    UTD-MHAD training subjects s1-s5; the thresholds are calibrated there,
-    :mod:`models.gesture.calibrate` stage 4). -> (N,) bool.
-    """
-    up = raised(windows, side, below)
-    other = raised(windows, "left" if side == "right" else "right", below)
-    posture = (up[:, -RAISED_SAMPLES:].mean(axis=1) >= RAISED_SHARE) & (other[:, -RAISED_SAMPLES:].mean(axis=1)
-                                                                        < RAISED_OTHER)  # fmt: skip
-    out = np.zeros(len(up), dtype=bool)
-    if posture.any():
-        u, _ = sideways(windows[posture], side)
-        out[posture] = reversals(np.where(up[posture], u, np.nan), amplitude) >= n_reversals
-    return out
-
-
-def raised_wave_classes(classes: Sequence[str]) -> tuple[int, int]:
-    """Indices in ``classes`` of the one-hand waves :func:`raised_wave` reads -- the first
-    registered gesture whose ``swing`` arm is the left, the right one (not an ``overhead``
-    gesture) -- or -1 for a side without one. (left, right)."""
-    def first(side: str) -> int:
-        return next((i for i, c in enumerate(classes)
-                     if c in GESTURES and GESTURES[c].swing == side and not GESTURES[c].overhead), -1)  # fmt: skip
-
-    return first("left"), first("right")
-
-
-def raised_wave_votes(windows: np.ndarray, classes: Sequence[str], amplitude: float, n_reversals: int,
-                      below: float) -> np.ndarray:  # fmt: skip
-    """The one-hand wave class each window's :func:`raised_wave` reads (the left hand's first),
-    or -1: (N, T, 17, 4) -> (N,) int; all -1 when ``amplitude`` is 0 (the rule off)."""
-    out = np.full(len(windows), -1, dtype=int)
-    if amplitude <= 0.0 or not len(windows):
-        return out
-    for side, c in zip(("right", "left"), reversed(raised_wave_classes(classes)), strict=True):
-        if c >= 0:
-            out[raised_wave(windows, side, amplitude, n_reversals, below)] = c
-    return out
