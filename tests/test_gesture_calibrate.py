@@ -19,6 +19,7 @@ from models.gesture.calibrate import (
     AGREE_SHARE_GRID,
     DETECTION_BUDGET,
     DETECTION_TARGET,
+    ELBOW_GRID,
     FAR_AGREE_GRID,
     FAR_GRID_M,
     MARGIN_GRID,
@@ -99,6 +100,7 @@ def test_the_recogniser_reads_the_calibration_stored_with_the_weights() -> None:
                                                                 s.get("very_far_agree", rec.agree))  # fmt: skip
         assert rec.far.swing_amplitude == s.get("swing_amplitude", 0.0)
         assert rec.far.agree_share == s.get("agree_share", 1.0)
+        assert rec.far.swing_elbow == s.get("swing_elbow", 0.0)
     with pytest.raises(ValueError, match="far_agree"):
         NeuralGestureRecogniser(far=FarHysteresis(6.0, 99))
 
@@ -133,3 +135,10 @@ def test_calibration_keeps_detection_within_budget_and_is_deterministic(tmp_path
         stage2["far_m"], stage2["far_agree"], stage2["very_far_m"], stage2["very_far_agree"])
     assert (a["margin"], a["swing_amplitude"], a["agree_share"]) == (chosen["margin"], chosen["swing_amplitude"],
                                                                       chosen["agree_share"])  # fmt: skip
+    # stage 4: the elbow threshold on top of stage 3's point, by the same rule
+    stage3 = cal["stage3"]
+    assert len(cal["elbow_grid"]) == (len(ELBOW_GRID) if stage3["swing_amplitude"] > 0.0 else 1)
+    assert all(chosen["detection_by_class"][c] >= d - SWING_BUDGET - 1e-9
+               for c, d in stage3["detection_by_class"].items())  # fmt: skip
+    assert both_false(chosen) <= both_false(stage3)
+    assert a["swing_elbow"] == chosen["swing_elbow"] and (chosen["swing_amplitude"] > 0.0 or not a["swing_elbow"])

@@ -140,3 +140,31 @@ def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agree
     still = np.concatenate([_overhead_window(swing=0.0)[0]] * 3)
     rec.forget(1)
     assert all(rec.update(1, 0.1 * i, f) is None for i, f in enumerate(still))  # unreadable, and no rule
+
+
+def _hand_out_of_view(elbow_swing: float, elbow_seen: bool = True) -> np.ndarray:
+    """A person 3 m ahead facing the robot, her right hand raised above the image (wrist
+    unseen); her right elbow at shoulder height swinging sideways by +-``elbow_swing`` [m] at
+    2 Hz (or still), seen or not."""
+    w = _window(np.tile([0.1, -0.3, 1.9], (T, 1)))
+    w[0, :, Joint.RIGHT_WRIST, 3] = 0.0  # out of the image
+    w[0, :, Joint.RIGHT_WRIST, :3] = np.nan
+    t = np.arange(T) / 10.0
+    y = -0.35 + elbow_swing * np.sin(2 * math.pi * 2.0 * t + 0.3)
+    w[0, :, Joint.RIGHT_ELBOW, :3] = np.stack([np.full(T, 2.9), y, np.full(T, 1.5)], -1)
+    w[0, :, Joint.RIGHT_ELBOW, 3] = 1.0 if elbow_seen else 0.0
+    return w
+
+
+def test_an_arm_whose_wrist_is_out_of_the_image_is_checked_at_its_elbow() -> None:
+    """A raised hand held still with its wrist above the image looks like a wave to the network;
+    the waving forearm rocks the elbow (here +-0.08 m: 0.4 shoulder widths peak to peak, above
+    the 0.15 threshold), the held one does not. Without the elbow threshold, or with the elbow
+    unseen too, the arm is unchecked (UNKNOWN) and the window passes, as before."""
+    waving, held = _hand_out_of_view(0.08), _hand_out_of_view(0.0)
+    assert swing_counts(waving, 0.25)[0, 1] == UNKNOWN == swing_counts(held, 0.25)[0, 1]
+    assert swing_counts(waving, 0.25, elbow_amplitude=0.15)[0, 1] >= 2
+    assert swing_counts(held, 0.25, elbow_amplitude=0.15)[0, 1] == 0
+    assert swing_counts(_hand_out_of_view(0.08, elbow_seen=False), 0.25, elbow_amplitude=0.15)[0, 1] == UNKNOWN
+    seen = _window(_swing(1, 0.12))  # a seen wrist is measured as ever, the elbow threshold unused
+    assert swing_counts(seen, 0.25, elbow_amplitude=0.15)[0, 1] == swing_counts(seen, 0.25)[0, 1] >= 2

@@ -76,6 +76,9 @@ class FarHysteresis:
     #: share of the last k windows that must vote for a new label (1: all k, consecutively; less:
     #: one look-alike window among a wave's does not restart the count)
     agree_share: float = 1.0
+    #: the swing check's threshold [shoulder widths] for the elbow of an arm whose wrist cannot be
+    #: checked (out of the image; :func:`models.gesture.swing.with_elbows`); 0: such a window passes
+    swing_elbow: float = 0.0
 
     def agree_at(self, distance: float, agree: int = AGREE) -> int:
         """Agreeing windows a new label needs at ``distance`` [m] (``agree`` when near)."""
@@ -88,7 +91,8 @@ class FarHysteresis:
         s = meta.get("streaming", {})
         return cls(float(s.get("far_m", math.inf)), int(s.get("far_agree", AGREE)), float(s.get("margin", 0.0)),
                    float(s.get("very_far_m", math.inf)), int(s.get("very_far_agree", AGREE)),
-                   float(s.get("swing_amplitude", 0.0)), float(s.get("agree_share", 1.0)))  # fmt: skip
+                   float(s.get("swing_amplitude", 0.0)), float(s.get("agree_share", 1.0)),
+                   float(s.get("swing_elbow", 0.0)))  # fmt: skip
 
 
 class LabelHysteresis:
@@ -299,7 +303,8 @@ class NeuralGestureRecogniser:
         need = np.flatnonzero(self._swing_arms[np.argmax(probs, axis=1)] >= 0)
         if len(need):
             longer = np.stack([self._window(*due[j], SWING_SAMPLES) for j in need])
-            out[need] = allowed(swing_counts(longer, self.far.swing_amplitude), self._swing_arms)
+            counts = swing_counts(longer, self.far.swing_amplitude, self.far.swing_elbow)
+            out[need] = allowed(counts, self._swing_arms)
         return out
 
     @staticmethod

@@ -40,7 +40,11 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    synthetic false commands per 10 min *plus* real ones per minute (each against its 0.5
    target; :func:`both_false`) among those where no command loses more than ``SWING_BUDGET``
    (0) of its detection against stage 2's point (:func:`keeps_each_command`: per command, as
-   the check acts on the waves alone).
+   the check acts on the waves alone);
+7. stage 4: on top of it, the swing check's elbow threshold (:data:`ELBOW_GRID`, or none): an
+   arm whose wrist is out of the image is checked at its elbow
+   (:func:`models.gesture.swing.with_elbows`); chosen by the same rule as stage 3 against
+   stage 3's point.
 
 Deterministic for a seed. Run by ``agribot train gesture`` (result stored in the weights'
 ``meta["streaming"]``), or alone on existing weights: ``agribot train gesture --calibrate-only``.
@@ -63,7 +67,7 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.swing import SWING_SAMPLES, allowed, swing_arms, swing_counts
+from models.gesture.swing import SWING_SAMPLES, allowed, joint_counts, swing_arms, swing_counts, with_elbows
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
     OBEY_WITHIN_S,
@@ -88,6 +92,7 @@ VERY_FAR_GRID_M = (8.0, 8.5, 9.0)
 VERY_FAR_AGREE_GRID = (12, 14, 16, 20)
 SWING_GRID = (0.0, 0.15, 0.25, 0.35, 0.5)  # swing check thresholds [shoulder widths]; 0: no check
 AGREE_SHARE_GRID = (1.0, 0.8, 0.7)  # share of the last k windows a new label needs (1: k consecutive)
+ELBOW_GRID = (0.0, 0.1, 0.15, 0.2, 0.25, 0.3)  # the swing check's elbow thresholds [shoulder widths]; 0: none
 
 
 @dataclass(frozen=True)
@@ -104,6 +109,9 @@ class Recorded:
     #: (:func:`models.gesture.swing.swing_counts`)
     swings: dict[float, np.ndarray] = field(default_factory=dict)
     real: bool = False  # a real recording (UTD-MHAD training subject), not a synthetic stream
+    #: per elbow threshold of :data:`ELBOW_GRID`, the (W, 2) elbow reversal counts of each window
+    #: (:func:`models.gesture.swing.joint_counts`), read where a wrist cannot be checked
+    elbows: dict[float, np.ndarray] = field(default_factory=dict)
 
 
 def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
@@ -121,7 +129,8 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     history[:max(lead, 0), :, 3] = 0.0
     longer = np.stack([history[i:i + SWING_SAMPLES] for i in range(len(w))])
     swings = {a: swing_counts(longer, a) for a in SWING_GRID if a > 0.0}
-    return Recorded(p, window_distance(w), label, onset, swings)
+    elbows = {e: joint_counts(longer, e, elbow=True) for e in ELBOW_GRID if e > 0.0}
+    return Recorded(p, window_distance(w), label, onset, swings, elbows=elbows)
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -179,7 +188,12 @@ def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: Comm
     if far.swing_amplitude > 0.0:
         if far.swing_amplitude not in seq.swings:
             raise ValueError(f"swing threshold {far.swing_amplitude} was not recorded (grid {SWING_GRID})")
-        ok = allowed(seq.swings[far.swing_amplitude], swing_arms(classes))
+        counts = seq.swings[far.swing_amplitude]
+        if far.swing_elbow > 0.0:
+            if far.swing_elbow not in seq.elbows:
+                raise ValueError(f"elbow threshold {far.swing_elbow} was not recorded (grid {ELBOW_GRID})")
+            counts = with_elbows(counts, seq.elbows[far.swing_elbow])
+        ok = allowed(counts, swing_arms(classes))
     fired = []
     for i, (p, d) in enumerate(zip(seq.probs, seq.distance, strict=True)):
         t = i / RATE_HZ
@@ -231,7 +245,7 @@ def _point(seqs: Sequence[Recorded], classes: Sequence[str], far: FarHysteresis)
     r = score(seqs, classes, far)
     return {"far_m": far.far_m, "far_agree": far.far_agree, "margin": far.margin, "very_far_m": far.very_far_m,
             "very_far_agree": far.very_far_agree, "swing_amplitude": far.swing_amplitude,
-            "agree_share": far.agree_share,
+            "agree_share": far.agree_share, "swing_elbow": far.swing_elbow,
             **_rounded(r)}  # fmt: skip
 
 
@@ -285,15 +299,23 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
                                                             share))
                         for share in AGREE_SHARE_GRID for a in SWING_GRID for margin in MARGIN_GRID
                         if (share, a, margin) != (1.0, 0.0, stage2["margin"])]  # fmt: skip
-    best = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
-                         keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
+    stage3 = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
+                           keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
+    far3 = FarHysteresis(stage3["far_m"], int(stage3["far_agree"]), stage3["margin"], stage3["very_far_m"],
+                         int(stage3["very_far_agree"]), stage3["swing_amplitude"], stage3["agree_share"])  # fmt: skip
+    elbow = [stage3] + ([_point(seqs, classes, replace(far3, swing_elbow=e)) for e in ELBOW_GRID if e > 0.0]
+                        if far3.swing_amplitude > 0.0 else [])  # fmt: skip
+    best = _fewest_false(elbow, stage3["detection_min"] - SWING_BUDGET, key=both_false,
+                         keep=lambda g: keeps_each_command(g, stage3, SWING_BUDGET))
     return {
         "far_m": best["far_m"], "far_agree": best["far_agree"], "margin": best["margin"],
         "very_far_m": best["very_far_m"], "very_far_agree": best["very_far_agree"],
         "swing_amplitude": best["swing_amplitude"], "agree_share": best["agree_share"],
+        "swing_elbow": best["swing_elbow"],
         "calibration": {"seed": seed, "streams_per_kind": streams, "seconds": seconds, "clips_per_class": clips,
                         "detection_budget": DETECTION_BUDGET, "very_far_budget": VERY_FAR_BUDGET,
                         "swing_budget": SWING_BUDGET,
-                        "plain": _rounded(plain), "stage1": stage1, "stage2": stage2,
-                        "chosen": best, "grid": grid, "very_far_grid": very_far, "swing_grid": swing},
+                        "plain": _rounded(plain), "stage1": stage1, "stage2": stage2, "stage3": stage3,
+                        "chosen": best, "grid": grid, "very_far_grid": very_far, "swing_grid": swing,
+                        "elbow_grid": elbow},
     }  # fmt: skip

@@ -19,8 +19,9 @@ keeps its own sideways axis. The reversals are counted with a zig-zag of that th
 noise smaller than it never counts, one sweep across counts 0, across and back 1.
 
 A wrist seen in fewer than :data:`MIN_WRIST_SEEN` of the samples cannot be checked (a hand
-above the image close to the robot): the window then passes (``UNKNOWN``), the network's
-word alone decides, as before.
+above the image close to the robot): its elbow is checked instead, with a threshold of its
+own (calibrated as well; 0: not checked), and where that cannot be seen either the window
+passes (``UNKNOWN``), the network's word alone decides, as before.
 
 The emergency stop's both-hands wave names no swing arm: nothing makes stopping harder.
 """
@@ -44,11 +45,12 @@ UNKNOWN = -1  # reversal count of a window whose wrist cannot be checked
 _MIN_CONFIDENCE = 0.5
 _SCALAR_ROWS = 8  # up to this many windows the zig-zag runs in plain Python (cheaper than numpy's overhead)
 _WRIST = {"left": Joint.LEFT_WRIST, "right": Joint.RIGHT_WRIST}
+_ELBOW = {"left": Joint.LEFT_ELBOW, "right": Joint.RIGHT_ELBOW}
 
 
-def sideways(windows: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
-    """The ``side`` ("left"/"right") wrist's sideways position [shoulder widths] per sample and
-    whether it was seen: (N, T, 17, 4) -> (N, T) float (NaN unseen), (N, T) bool."""
+def sideways(windows: np.ndarray, side: str, elbow: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The ``side`` ("left"/"right") wrist's (``elbow``: elbow's) sideways position [shoulder
+    widths] per sample and whether it was seen: (N, T, 17, 4) -> (N, T) float (NaN unseen), (N, T) bool."""
     w = np.asarray(windows, dtype=np.float64)
     sl, sr = w[:, :, Joint.LEFT_SHOULDER, :2], w[:, :, Joint.RIGHT_SHOULDER, :2]
     line = sl - sr  # (N, T, 2)
@@ -60,7 +62,7 @@ def sideways(windows: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
     rows = np.arange(len(w))
     width = 0.5 * (norms[rows, np.maximum(n - 1, 0) // 2] + norms[rows, n // 2])  # median width [m]
     axis = axis / np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-6)[:, None]
-    wrist = w[:, :, _WRIST[side]]
+    wrist = w[:, :, (_ELBOW if elbow else _WRIST)[side]]
     seen = (wrist[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wrist[..., :2]).all(-1) & ok & (n > 0)[:, None]
     rel = np.where(seen[..., None], wrist[..., :2] - 0.5 * (sl + sr), 0.0)
     u = (rel[..., 0] * axis[:, None, 0] + rel[..., 1] * axis[:, None, 1]) / np.clip(width, 0.05, 10.0)[:, None]
@@ -121,14 +123,39 @@ def reversals(u: np.ndarray, amplitude: float) -> np.ndarray:
     return count
 
 
-def swing_counts(windows: np.ndarray, amplitude: float) -> np.ndarray:
-    """Reversals of the left and the right wrist per window: (N, T, 17, 4) -> (N, 2) int
-    (column 0 left, 1 right; :data:`UNKNOWN` where that wrist cannot be checked)."""
+def joint_counts(windows: np.ndarray, amplitude: float, elbow: bool = False) -> np.ndarray:
+    """Reversals of the left and the right wrist (``elbow``: elbow) per window with threshold
+    ``amplitude`` [shoulder widths]: (N, T, 17, 4) -> (N, 2) int (column 0 left, 1 right;
+    :data:`UNKNOWN` where that joint is seen in fewer than :data:`MIN_WRIST_SEEN` of the samples)."""
     out = np.empty((len(windows), 2), dtype=int)
     for k, side in enumerate(("left", "right")):
-        u, seen = sideways(windows, side)
+        u, seen = sideways(windows, side, elbow)
         out[:, k] = np.where(seen.mean(axis=1) >= MIN_WRIST_SEEN, reversals(u, amplitude), UNKNOWN)
     return out
+
+
+def swing_counts(windows: np.ndarray, amplitude: float, elbow_amplitude: float = 0.0) -> np.ndarray:
+    """Reversals of the left and the right wrist per window: (N, T, 17, 4) -> (N, 2) int
+    (column 0 left, 1 right; :data:`UNKNOWN` where that wrist cannot be checked).
+
+    ``elbow_amplitude`` > 0: where a wrist cannot be checked (a hand raised above the image close
+    to the robot), that arm's *elbow* is, with this threshold [shoulder widths]
+    (:func:`with_elbows`)."""
+    out = joint_counts(windows, amplitude)
+    if elbow_amplitude > 0.0 and (out == UNKNOWN).any():
+        rows = np.flatnonzero((out == UNKNOWN).any(axis=1))
+        out[rows] = with_elbows(out[rows], joint_counts(windows[rows], elbow_amplitude, elbow=True))
+    return out
+
+
+def with_elbows(wrists: np.ndarray, elbows: np.ndarray) -> np.ndarray:
+    """Wrist reversal counts (N, 2) with each :data:`UNKNOWN` replaced by that arm's elbow count
+    (N, 2). A waving forearm rocks the elbow sideways too (UTD-MHAD training subjects s1-s5:
+    every real wave's elbow reverses at least twice by 0.1 shoulder widths); a raised hand held
+    still does not -- and with its wrist out of the image the network cannot tell the one from
+    the other (a right-hand raise, no command, was read as the right-hand wave, ``navigate``).
+    Still :data:`UNKNOWN` where the elbow cannot be checked either."""
+    return np.where(wrists == UNKNOWN, elbows, wrists)
 
 
 def swing_arms(classes: Sequence[str]) -> np.ndarray:

@@ -573,6 +573,7 @@ def _streaming_lines(meta: dict) -> list[str]:
     if not s:
         return ["- Streaming: not calibrated (4 agreeing windows at every distance)."]
     c = s["calibration"]
+    s3 = c.get("stage3", c["chosen"])  # the swing check's stage (a calibration before stage 4 ends there)
     return [f"- Streaming (calibrated by `{s['command'].strip()}`, `models/gesture/calibrate.py`, on training "
             f"subjects only: {c['streams_per_kind']} x {c['seconds']:g} s streams per kind and "
             f"{c['clips_per_class']} clips per command): beyond {s['far_m']:g} m a label needs {s['far_agree']} "
@@ -587,8 +588,12 @@ def _streaming_lines(meta: dict) -> list[str]:
                f"`models/gesture/swing.py`; stage 3 "
                f"chose it and the margin on synthetic false commands per 10 min plus real ones per minute: "
                f"{c['stage2']['synthetic_false_per_10_min']:.2f} + {c['stage2']['real_false_per_min']:.2f} -> "
-               f"{c['chosen']['synthetic_false_per_10_min']:.2f} + {c['chosen']['real_false_per_min']:.2f})"
+               f"{s3['synthetic_false_per_10_min']:.2f} + {s3['real_false_per_min']:.2f})"
                if s.get("swing_amplitude") and "stage2" in c else "")
+            + (f"; where that wrist is out of the image its elbow must reverse twice by {s['swing_elbow']:g} "
+               f"shoulder widths (stage 4, the same rule: {s3['synthetic_false_per_10_min']:.2f} + "
+               f"{s3['real_false_per_min']:.2f} -> {c['chosen']['synthetic_false_per_10_min']:.2f} + "
+               f"{c['chosen']['real_false_per_min']:.2f})" if s.get("swing_elbow") and "stage3" in c else "")
             + (f"; a new label needs {s['agree_share']:g} of the last k windows (a k-of-n vote), not k in a row"
                if s.get("agree_share", 1.0) < 1.0 else "") + "."]
 
