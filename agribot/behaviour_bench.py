@@ -95,7 +95,10 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "eval seeds 118000-118209 were reported on (an earlier form of the last-detected place), then 118150 "
             "and 118164 looked into (that place kept from the first undetected tick followed); eval seeds "
             "119000-119209 were reported on (this code); eval seeds 120000-120209 were reported on (this code, and "
-            "with a slower-falling receding allowance, not taken); eval seeds from 121000 were never used")  # fmt: skip
+            "with a slower-falling receding allowance, not taken); eval seeds 121000-121209 were reported on (the "
+            "gesture swing check's elbow fallback), then 121176 and 121206 looked into (a safety-ring form of her "
+            "gap for 121206 tried and dropped: its step stayed), with tune seeds 0-29 of the harvest family (a "
+            "slower back-off to the far goal tried and dropped); eval seeds from 122000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

@@ -106,9 +106,26 @@ def test_turning_is_refused_with_a_person_by_the_front_corner() -> None:
     corner = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.05)
     assert turn_closing_rate(corner.x, corner.y, 1.2, ROBOT.length, ROBOT.width) > 0.0
     out = _govern(0.0, 1.2, [corner])
-    assert out.w == 0.0 and "gap 0.05 m: no turning into a person" in out.interventions
-    away = _govern(0.0, -1.2, [corner])  # turning right swings the corner away from her
-    assert away.w == pytest.approx(-1.2)
+    assert out.w == 0.0 and "gap 0.05 m: no turning beside a person" in out.interventions
+    # Within hard_gap the robot does not turn either way: her perceived point may be
+    # perception_margin off, so the corner may be on either side of her (fuzz seed 3683).
+    away = _govern(0.0, -1.2, [corner])
+    assert away.w == 0.0 and "gap 0.05 m: no turning beside a person" in away.interventions
+    farther = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.35)  # 0.35 m: beyond hard_gap
+    out = _govern(0.0, 1.2, [farther])
+    assert out.w == 0.0 and "gap 0.35 m: no turning into a person" in out.interventions
+    assert _govern(0.0, -1.2, [farther]).w == pytest.approx(-1.2)  # the corner swings away from her
+
+
+def test_a_worker_walking_into_the_robots_corner_is_not_swept_by_it() -> None:
+    """Fuzz seed 3683: a worker walked into the robot at 1 m/s while it backed off and turned
+    towards her perceived point, in front of its face 0.03 m away; her hips were beyond the
+    corner, which swept into her. Within hard_gap no turn passes, so backing straight off does."""
+    from agribot.fuzz import run_one
+
+    out = _govern(-0.26, -0.64, [PersonGap(0.61, -0.25, followed=True)])
+    assert out.w == 0.0 and out.v == pytest.approx(-0.26)
+    assert run_one(3683)["violations"] == {}
 
 
 def test_turning_near_a_person_is_slowed_to_the_near_speed() -> None:
@@ -129,7 +146,9 @@ def test_monitor_flags_the_new_invariants() -> None:
     assert "speed_limit" in check(SafeCommand(0.0, -2.0, ()))
     corner = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.05)
     assert "turning_into_person" in check(SafeCommand(0.0, 1.2, ()), (corner,))
-    assert "turning_into_person" not in check(SafeCommand(0.0, -1.2, ()), (corner,))
+    assert "turning_into_person" in check(SafeCommand(0.0, -1.2, ()), (corner,))  # within hard_gap: no turn
+    farther = PersonGap(ROBOT.length / 2 - 0.05, ROBOT.width / 2 + 0.35)
+    assert "turning_into_person" not in check(SafeCommand(0.0, -1.2, ()), (farther,))
     assert "obeyed_other_person" in check(SafeCommand(0.0, 0.0, ()), others=1)
 
 

@@ -24,7 +24,8 @@ counts them. Invariants (issue: safety and reliability):
 - ``turning_into_person``: turning never closes the gap to a person already below the
   envelope's minimum for them, never sweeps the outline closer than that minimum, nor closes a
   gap within ``near_radius`` faster than the near-people cap (the swept outline,
-  :func:`agribot.control.safety.turn_closing_rate`);
+  :func:`agribot.control.safety.turn_closing_rate`), and the robot does not turn at all with a
+  person within ``hard_gap``;
 - ``lost_target_moving``: following a lost target (in a mode that follows the locked worker,
   :attr:`agribot.core.vocabulary.ModeSpec.follows_locked_worker`), the robot is stopped within one tick;
 - ``collision``: the robot's outline never touches a solid box, nor a person it drives or turns
@@ -157,12 +158,15 @@ class InvariantMonitor:
         return out
 
     def _turns_into_someone(self, w: float, people: list[PersonGap]) -> bool:
-        """Whether turning at ``w`` [rad/s] closes a gap below its limit, or a near gap too fast."""
+        """Whether turning at ``w`` [rad/s] closes a gap below its limit, or a near gap too fast,
+        or turns at all with someone within ``hard_gap``."""
         s, r = self.safety, self.robot
         for p in people:
             gap = outline_distance(p.x, p.y, r.length, r.width)
             if gap >= s.near_radius:
                 continue
+            if gap < s.hard_gap and abs(w) > EPS:
+                return True
             rate = turn_closing_rate(p.x, p.y, w, r.length, r.width)
             limit = s.loading_gap if p.loading_approach else s.min_gap
             cap = s.follow_near_speed if p.followed else s.near_speed

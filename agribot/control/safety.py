@@ -22,7 +22,11 @@ The envelope (``mission.Safety``, README "Safety envelope"):
 - turning is governed like driving: a person within ``near_radius`` of the outline is not
   approached by the outline's rotation faster than the near-people cap, nor by more than the
   gap leaves above its limit in the next half-second (:func:`turn_closing_rate`, a swept-outline
-  check: rotating the robot by ``a`` is rotating the person by ``-a`` in the robot frame);
+  check: rotating the robot by ``a`` is rotating the person by ``-a`` in the robot frame), and
+  with anyone within ``hard_gap`` of the outline it does not turn at all: her perceived point
+  errs by up to ``perception_margin``, so which way a corner sweeps relative to her is not
+  known (fuzz seed 3683: a worker walking into the robot's front corner while it backed off
+  and turned towards her point, 0.1 m off, was swept by the corner);
 - the governor cannot be fooled: a non-finite command, pose, perception age or person position
   stops the robot (counted in :attr:`SafetyGovernor.refusals`), and every command is clamped to
   the robot's physical limits (``max_speed``, ``max_reverse``, ``max_yaw_rate``). Stopping is
@@ -244,7 +248,10 @@ class SafetyGovernor:
             if not moving_away(v, p.x, self.robot.length):
                 cap = min(cap, near_cap(gap, s.near_radius, near_speed_for(p, s, r.max_speed),
                                          profile_decel(p, r.max_accel)))
-            if near and w != 0.0:
+            if near and w != 0.0 and gap < s.hard_gap:  # the sweep's side of her is unknowable here
+                why.append(f"gap {gap:.2f} m: no turning beside a person")
+                w = 0.0
+            elif near and w != 0.0:
                 w = self._turn_limited(w, p, gap, limit, why)
             if closing:
                 v_ok = self._braking_speed(p, gap, limit)
