@@ -19,6 +19,7 @@ person due at a tick into one feature pass and one network call.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections import deque
@@ -251,7 +252,7 @@ class NeuralGestureRecogniser:
             due.append((i, track, t, self._window(track, t)))
         if not due:
             return out
-        windows = np.stack([w for *_, w in due])
+        windows = due[0][3][None] if len(due) == 1 else np.stack([w for *_, w in due])
         readable = arms_readable(windows)
         distance = window_distance(windows)
         overhead = np.zeros(len(due), dtype=bool)
@@ -276,7 +277,7 @@ class NeuralGestureRecogniser:
                 track.probs.append(self._overhead_probs())
                 ok_classes = None
             recent = list(track.probs)[-self.smoothing:]
-            p = recent[0] if len(recent) == 1 else np.mean(recent, axis=0)
+            p = recent[0] if len(recent) == 1 else functools.reduce(np.add, recent) / len(recent)  # np.mean's sum
             c = track.hysteresis.step(p, float(dist), ok_classes)
             if c is None:
                 track.last = out[i] = None  # no agreement yet

@@ -39,6 +39,7 @@ zero and their ``seen_*`` flags say so).
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -162,10 +163,12 @@ def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     vis = joint_visibility(window)
     xyz = np.where(vis[..., None], window[..., :3], np.nan)
+    if vis.all():  # nothing to fill (a person in the open, every joint seen)
+        return xyz, vis
     T = xyz.shape[1]
     idx = np.arange(T)[None, :, None]
     prev = np.maximum.accumulate(np.where(vis, idx, -1), axis=1)
-    nxt = np.flip(np.minimum.accumulate(np.flip(np.where(vis, idx, T), axis=1), axis=1), axis=1)
+    nxt = np.minimum.accumulate(np.where(vis, idx, T)[:, ::-1], axis=1)[:, ::-1]  # reversed views, not np.flip
     has_prev, has_next = prev >= 0, nxt < T
     p = np.maximum(prev, 0)  # np.clip's wrapper costs more than these tiny arrays (same values)
     n = np.minimum(nxt, T - 1)
@@ -195,7 +198,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (np.cross is slow for tiny arrays)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0], out[..., 1], out[..., 2] = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return out
 
 
 def _finite_mean(v: np.ndarray, axis: int) -> np.ndarray:
@@ -226,6 +231,27 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return _reduce(a * b, axis=-1)
 
 
+_VERTICAL = np.array([0.0, 0.0, -1.0])  # ``down`` where the torso gives none
+_LEG_IDX = np.array(LEG_JOINTS)
+_SEEN_IDX = np.array(SEEN_JOINTS)
+
+
+@functools.cache
+def _centred_times(samples: int) -> tuple[np.ndarray, float]:
+    """Sample times centred on the window's middle [s] (T,), and their sum of squares (at least
+    1e-9) for the least-squares slope."""
+    tt = (np.arange(samples) - (samples - 1) / 2.0) / RATE_HZ
+    return tt, max(float(np.sum(tt * tt)), 1e-9)
+
+
+def _angle_to_vertical(v: np.ndarray) -> np.ndarray:
+    """:func:`_angle` of ``v`` to +z [rad], without building the broadcast z axis (the same
+    values: the dot product with (0, 0, 1) is the z component)."""
+    n = _norm(v)
+    cos = v[..., 2] / np.where(n > 1e-12, n, np.nan)
+    return np.arccos(np.minimum(np.maximum(cos, -1.0), 1.0))
+
+
 def window_features(window: np.ndarray) -> np.ndarray:
     """Per-sample features of each window (module docstring).
 
@@ -245,8 +271,7 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     neck = 0.5 * (sh_l + sh_r)
     hips = 0.5 * (xyz[:, :, J.LEFT_HIP] + xyz[:, :, J.RIGHT_HIP])
     down = _unit(hips - neck)
-    vertical = np.broadcast_to(np.array([0.0, 0.0, -1.0]), down.shape)
-    down = np.where(np.isfinite(down).all(-1, keepdims=True), down, vertical)
+    down = np.where(np.isfinite(down).all(-1, keepdims=True), down, _VERTICAL)
     up = -down
     lat = sh_l - sh_r
     left = _unit(lat - _dot(lat, up)[..., None] * up)
@@ -257,10 +282,10 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     sight = centre.copy()
     sight[:, 2] = 0.0
     sight = _unit(sight)
-    across = np.stack([-sight[:, 1], sight[:, 0], np.zeros(len(sight))], axis=-1)  # z x sight
+    across = np.zeros_like(sight)  # z x sight
+    across[:, 0], across[:, 1] = -sight[:, 1], sight[:, 0]
     side = np.sign(_finite_mean(_dot(lat, across[:, None]), axis=1))  # +1: left shoulder at +across
     side = np.where(side == 0, 1.0, side)
-    zhat = np.array([0.0, 0.0, 1.0])
 
     # Both arms at once: axis 2 is (left, right); ``sign`` turns "left" into each arm's "out".
     sh = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER]]  # (N, T, 2, 3)
@@ -273,7 +298,8 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     out = sign * left[:, :, None, :]  # (N, T, 2, 3)
     view_out = (side[:, None, None, None] * sign) * across[:, None, None, :]  # (N, 1, 2, 3)
     down2, up2, fwd2 = down[:, :, None], up[:, :, None], fwd[:, :, None]
-    cols = [
+    arm_feats = np.empty((N, T, 2, len(_ARM_NAMES)))  # filled column by column: no stacking copies
+    for k, col in enumerate((
         _angle(u, down2),  # torso
         _angle(u, neck[:, :, None] - sh),  # shoulder
         _angle(-u, f),  # elbow
@@ -285,20 +311,21 @@ def _window_features(window: np.ndarray) -> np.ndarray:
         a[..., 2] / arm,
         _dot(u, view_out) / arm,
         u[..., 2] / arm,
-    ]
-    arm_feats = np.stack(cols, axis=-1).reshape(N, T, 2 * len(cols))  # (N, T, 22): left, right
+    )):
+        arm_feats[..., k] = col
+    arm_feats = arm_feats.reshape(N, T, 2 * len(_ARM_NAMES))  # (N, T, 22): left, right
     d_arm = _time_derivative(arm_feats) if T > 2 else np.zeros_like(arm_feats)
 
     torso_pts = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER, J.LEFT_HIP, J.RIGHT_HIP]]
     body_c = _finite_mean(torso_pts, axis=2)  # (N, T, 3)
-    tt = (np.arange(T) - (T - 1) / 2.0) / RATE_HZ
+    tt, tt2 = _centred_times(T)
     slope = _reduce(tt[None, :, None] * (body_c - _reduce(body_c, axis=1, keepdims=True) / T), axis=1)
-    slope /= max(float(np.sum(tt * tt)), 1e-9)  # (N, 3) [m/s]
+    slope /= tt2  # (N, 3) [m/s]
     speed_across = np.abs(_dot(slope, across))
     speed_along = np.abs(_dot(slope, sight))
     trunk = _finite_mean(_norm(hips - neck), axis=1)
     trunk = np.where(np.isfinite(trunk) & (trunk > 0.2), trunk, 0.5)[:, None]
-    pitch = _angle(up, np.broadcast_to(zhat, up.shape))
+    pitch = _angle_to_vertical(up)
     knees = []
     for hip_j, knee_j, ank_j in ((J.LEFT_HIP, J.LEFT_KNEE, J.LEFT_ANKLE),
                                  (J.RIGHT_HIP, J.RIGHT_KNEE, J.RIGHT_ANKLE)):  # fmt: skip
@@ -307,7 +334,7 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     ank = xyz[:, :, J.LEFT_ANKLE] - xyz[:, :, J.RIGHT_ANKLE]
     spread = np.abs(_dot(ank, across[:, None])) / trunk
     lift = np.abs(ank[..., 2]) / trunk
-    legs_seen = seen[:, :, list(LEG_JOINTS)].mean(axis=(1, 2))
+    legs_seen = _reduce(seen[:, :, _LEG_IDX], axis=(1, 2)) / (T * len(LEG_JOINTS))
     body = np.empty((N, T, len(_BODY_NAMES)))  # filled column by column: no broadcast copies
     body[..., 0] = speed_across[:, None]
     body[..., 1] = speed_along[:, None]
@@ -317,6 +344,6 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     body[..., 5] = np.where(np.isfinite(spread), spread, 0.0)
     body[..., 6] = np.where(np.isfinite(lift), lift, 0.0)
     body[..., 7] = legs_seen[:, None]
-    body[..., 8:] = seen[:, :, list(SEEN_JOINTS)]
+    body[..., 8:] = seen[:, :, _SEEN_IDX]
     feats = np.concatenate([arm_feats, d_arm, body], axis=-1)
     return np.where(np.isfinite(feats), feats, 0.0)
