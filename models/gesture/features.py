@@ -241,6 +241,7 @@ def _centred_times(samples: int) -> tuple[np.ndarray, float]:
     """Sample times centred on the window's middle [s] (T,), and their sum of squares (at least
     1e-9) for the least-squares slope."""
     tt = (np.arange(samples) - (samples - 1) / 2.0) / RATE_HZ
+    tt.flags.writeable = False  # shared by every call (cached)
     return tt, max(float(np.sum(tt * tt)), 1e-9)
 
 
