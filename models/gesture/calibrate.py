@@ -301,8 +301,7 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
                         if (share, a, margin) != (1.0, 0.0, stage2["margin"])]  # fmt: skip
     stage3 = _fewest_false(swing, stage2["detection_min"] - SWING_BUDGET, key=both_false,
                            keep=lambda g: keeps_each_command(g, stage2, SWING_BUDGET))
-    far3 = FarHysteresis(stage3["far_m"], int(stage3["far_agree"]), stage3["margin"], stage3["very_far_m"],
-                         int(stage3["very_far_agree"]), stage3["swing_amplitude"], stage3["agree_share"])  # fmt: skip
+    far3 = FarHysteresis.from_meta({"streaming": stage3})  # a point holds the stored calibration's keys
     elbow = [stage3] + ([_point(seqs, classes, replace(far3, swing_elbow=e)) for e in ELBOW_GRID if e > 0.0]
                         if far3.swing_amplitude > 0.0 else [])  # fmt: skip
     best = _fewest_false(elbow, stage3["detection_min"] - SWING_BUDGET, key=both_false,
