@@ -98,7 +98,11 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "with a slower-falling receding allowance, not taken); eval seeds 121000-121209 were reported on (the "
             "gesture swing check's elbow fallback), then 121176 and 121206 looked into (a safety-ring form of her "
             "gap for 121206 tried and dropped: its step stayed), with tune seeds 0-29 of the harvest family (a "
-            "slower back-off to the far goal tried and dropped); eval seeds from 122000 were never used")  # fmt: skip
+            "slower back-off to the far goal tried and dropped); eval seeds 122000-122209 were reported on (the "
+            "hard_gap turning rule), then their five steps beyond the limit replayed (122100, 122112, 122130, "
+            "122134, 122190) and the coasting ceiling's tick count and the docking shift checked on them, with tune "
+            "seeds 0-59 (a linear docking slope and a flat creep tried and dropped); eval seeds 123000-123209 were "
+            "reported on (this code); eval seeds from 124000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)

@@ -403,3 +403,58 @@ def test_the_ride_figures_can_name_the_ceiling_behind_a_step() -> None:
     sm.smooth(0.6, 0.0, 0.1, ceiling=0.2)  # someone first seen inside the radius: the cap holds at once
     assert sm.cut
 
+
+
+def _noisy_loading_approach(dock_noise: float, seed: int) -> tuple[float, float]:
+    """The loading approach of the test above with her perceived position jittering by up to
+    ±2 cm a tick (a jump of up to 4 cm): the worst speed step [m/s²] and her true final gap [m]."""
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+    from agribot.mission import Safety
+
+    rng = np.random.default_rng(seed)
+    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+    cfg = Smoothing()
+    sm = VelocitySmoother(cfg, ROBOT)
+    v, x, dt = 0.35, 0.3 + ROBOT.length / 2.0 + Safety().loading_gap, 0.1
+    sm.v = sm.target = sm.wanted = v
+    worst = 0.0
+    for _ in range(80):
+        seen = [PersonGap(x + rng.uniform(-0.02, 0.02), 0.0, loading_approach=True, followed=True)]
+        ceiling = gov.speed_limit(1.0, seen, cfg.plan_decel_share, cfg.max_jerk, 0.0, dock_noise)
+        cmd, _ = sm.smooth(0.35, 0.0, dt, ceiling=ceiling)
+        out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=seen, perception_age=0.0, estop=False)
+        sm.sent(out.v, 0.0)
+        worst = max(worst, abs(out.v - v) / dt)
+        v = out.v
+        x -= v * dt
+    return worst, x - ROBOT.length / 2.0
+
+
+def test_a_noisy_stand_off_is_reached_at_a_creep_not_stopped_from_a_drive() -> None:
+    """Behaviour eval seeds 122130, 122190: the braking envelope rises at 1/tick from zero room, so
+    a perceived gap jumping by a few centimetres at the loading stand-off cut 0.1 m/s to a stop in
+    one tick. With ``plan_dock_noise`` (the envelope at most one tick of braking above itself that
+    much nearer) no jitter of up to that much cuts past the limit, and she is still reached."""
+    from agribot.mission import Safety
+
+    noise = Smoothing().plan_dock_noise
+    assert noise == pytest.approx(0.04)
+    plain = [_noisy_loading_approach(0.0, seed)[0] for seed in range(20)]
+    assert max(plain) > ROBOT.max_accel + 0.01  # without the shift some jitter cuts a drive
+    for seed in range(20):
+        worst, gap = _noisy_loading_approach(noise, seed)
+        assert worst <= ROBOT.max_accel + 0.01, seed
+        assert Safety().loading_gap - 0.03 <= gap <= Safety().loading_gap + 0.06, seed
+    # by hand: one tick of braking (0.8 * 0.1) above the plan 0.04 m nearer, and nothing below it
+    from agribot.control.safety import PersonGap, SafetyGovernor
+    from agribot.core.world import Occluders
+
+    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
+    her = [PersonGap(0.09 + ROBOT.length / 2.0 + Safety().loading_gap, 0.0, loading_approach=True, followed=True)]
+    a, tau = 0.72, 0.19
+    shifted = 0.08 + (-a * tau + math.sqrt((a * tau) ** 2 + 2 * a * 0.05))
+    assert gov.speed_limit(1.0, her, 0.9, 4.0, 0.0, noise) == pytest.approx(min(0.2483, shifted), abs=1e-3)
+    near = [PersonGap(0.02 + ROBOT.length / 2.0 + Safety().loading_gap, 0.0, loading_approach=True, followed=True)]
+    assert gov.speed_limit(1.0, near, 0.9, 4.0, 0.0, noise) <= 0.08 + 1e-9
+    assert gov.speed_limit(1.0, her, 0.9, 4.0, 0.0, math.nan) == 0.0  # a non-finite plan is refused

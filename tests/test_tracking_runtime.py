@@ -4,6 +4,7 @@ predictor cannot bridge a long one (seed 001 Eq 1-2 wired through PersonTracker)
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from agribot.mission import parse_mission
 from agribot.runtime import MissionRunner
@@ -76,3 +77,26 @@ def test_the_robot_slows_while_her_point_is_bridged_and_stops_on_the_loss_within
     assert abs(planned[k - 1]) <= limit and planned[k] == 0.0  # no step: it had braked in time
     unplanned, k = _speeds_round_the_loss(plan=False)
     assert abs(unplanned[k - 1]) > limit and unplanned[k] == 0.0  # without the plan: a step to a stop
+
+
+def test_the_coasting_ceiling_brakes_to_a_stand_by_the_tick_of_the_loss() -> None:
+    """Her target is lost on the first tick after ``left`` runs out; braking one tick of
+    ``decel·dt`` at a time from the ceiling stands the robot on that tick, also when ``left`` falls
+    between ticks (behaviour eval seed 122100: the old decel·(left + dt) left 0.139 m/s at 0.074 s,
+    cut to 0 on the loss)."""
+    import math
+
+    from agribot.control.smoother import coast_ceiling
+
+    assert coast_ceiling(0.074, 0.1, 0.8) == pytest.approx(0.08)  # one fresh tick left: this one
+    assert coast_ceiling(0.3, 0.1, 0.8) == pytest.approx(0.32)  # fresh 0.1, 0.2, 0.3 s on: 4 steps
+    assert coast_ceiling(0.0, 0.1, 0.8) == pytest.approx(0.08)
+    assert coast_ceiling(math.inf, 0.1, 0.8) == math.inf
+    assert coast_ceiling(-0.1, 0.1, 0.8) == 0.0
+    for left in np.linspace(0.0, 1.0, 101) + 0.0037:
+        v, t = coast_ceiling(left, 0.1, 0.8), 0.0  # driving at the ceiling
+        while left - (t + 0.1) >= -1e-9:  # the next tick is still fresh: brake one step to it
+            t += 0.1
+            v = max(v - 0.08, 0.0)
+            assert v <= coast_ceiling(left - t, 0.1, 0.8) + 1e-9, left  # the ramp keeps under the ceiling
+        assert v <= 0.08 + 1e-9, left  # the last fresh tick: the stop on the loss is one step

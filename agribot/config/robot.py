@@ -303,6 +303,9 @@ class Smoothing(Strict):
     #   the robot beside people: tune seeds 0-119 of the e-stop family, governor cuts past the limit 19 / 8 /
     #   5 with 0 / 0.05 / 0.1 m; missions/gps_navigate.yaml arrives 44.9 / 45.9 / 47.7 s. 0.05 since eval seeds
     #   117000-117209: the governor's near-people cap cut 8 steps past the limit with 0, none with 0.05
+    plan_dock_noise: Annotated[Finite, Field(ge=0.0, le=0.5)] = 0.04  # [m] the braking envelope's ceiling
+    #   at most one tick of braking (max_accel·tick) above its value for the person this much nearer: a
+    #   perceived gap jumping that much at the loading stand-off stops a creep, not a drive (0: no shift)
     plan_target_loss: Bool = True  # while the followed worker's point is carried by prediction, a ceiling
     #   falling at the deceleration limit to a standstill by when the tracker would declare her lost (the
     #   governor then stops the robot within one tick: lost_target_moving), so that stop is not a step

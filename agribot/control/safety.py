@@ -286,11 +286,16 @@ class SafetyGovernor:
         [m/s²], default max_accel, after one tick of latency plus ``build_up`` [s]) before the
         outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]: v tau + v² / (2 a) <= room."""
         a, tau = self.robot.max_accel if decel is None else decel, self.tick + max(build_up, 0.0)
-        room = max(gap - limit - (0.0 if p.loading_approach else self.safety.perception_margin), 0.0)
+        room = self._room(p, gap, limit)
         return -a * tau + math.sqrt((a * tau) ** 2 + 2.0 * a * room)
 
+    def _room(self, p: PersonGap, gap: float, limit: float) -> float:
+        """The braking envelope's room [m]: ``gap`` less ``limit``, less ``perception_margin``
+        unless ``p`` is the loading approach (it parks at ``loading_gap`` itself); at least 0."""
+        return max(gap - limit - (0.0 if p.loading_approach else self.safety.perception_margin), 0.0)
+
     def speed_limit(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
-                    jerk: float = math.inf, gap_margin: float = 0.0) -> float:  # fmt: skip
+                    jerk: float = math.inf, gap_margin: float = 0.0, dock_noise: float = 0.0) -> float:  # fmt: skip
         """The fastest |v| [m/s] the people rules of :meth:`govern` let through for a command in
         ``v``'s direction: the near-people cap (:func:`near_cap`) and the braking envelope. The
         stack hands it to the velocity smoother as a ceiling, so the smoothed command already
@@ -304,17 +309,25 @@ class SafetyGovernor:
         the speed it brakes from (a robot on the jerk-free envelope 10 cm from the loading
         stand-off cannot brake in time and is cut past its limit). ``gap_margin`` [m]: the near-people
         cap computed for each person that much nearer (``Smoothing.plan_gap_margin``; the braking
-        envelope keeps the true gap, so the loading approach still parks at the stand-off)."""
-        return self.limiting(v, people, decel_share, jerk, gap_margin)[0]
+        envelope keeps the true gap, so the loading approach still parks at the stand-off).
+        ``dock_noise`` [m]: the braking envelope's ceiling is also at most one tick of braking
+        (``max_accel·tick``) above the same envelope for the person ``dock_noise`` nearer
+        (``Smoothing.plan_dock_noise``). The envelope rises at 1/tick from zero room, so a perceived
+        gap that jumped by 3 cm at the stand-off cut 0.1 m/s to a stop in one tick (behaviour eval
+        seeds 122130, 122190); with the shift the last ``dock_noise`` of room is a creep of one
+        tick's braking, and a jump of up to ``dock_noise`` anywhere on the profile leaves a ceiling
+        the smoother can brake to at its limit."""
+        return self.limiting(v, people, decel_share, jerk, gap_margin, dock_noise)[0]
 
     def limiting(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
-                 jerk: float = math.inf, gap_margin: float = 0.0) -> tuple[float, str]:  # fmt: skip
+                 jerk: float = math.inf, gap_margin: float = 0.0,
+                 dock_noise: float = 0.0) -> tuple[float, str]:  # fmt: skip
         """:meth:`speed_limit` [m/s] and the rule that sets it: ``"near-people cap"``,
         ``"braking envelope"``, ``"refused"`` (a non-finite input: 0) or ``""`` (the robot's own
         speed limit)."""
         s, r = self.safety, self.robot
         out, why = (r.max_reverse if v < 0.0 else r.max_speed), ""
-        if not (finite(v, decel_share, gap_margin) and all(finite(p.x, p.y) for p in people)):
+        if not (finite(v, decel_share, gap_margin, dock_noise) and all(finite(p.x, p.y) for p in people)):
             return 0.0, "refused"
         k = min(max(decel_share, 1e-3), 1.0)
         a = k * r.max_accel
@@ -327,7 +340,11 @@ class SafetyGovernor:
                 if cap < out:
                     out, why = cap, "near-people cap"
             if v * p.x > 0.0:
-                brake = self._braking_speed(p, gap, s.loading_gap if p.loading_approach else s.min_gap, a, build)
+                limit = s.loading_gap if p.loading_approach else s.min_gap
+                brake = self._braking_speed(p, gap, limit, a, build)
+                if dock_noise > 0.0:  # the same profile dock_noise nearer, plus one tick of braking
+                    brake = min(brake, r.max_accel * self.tick
+                                + self._braking_speed(p, gap - dock_noise, limit, a, build))
                 if brake < out:
                     out, why = brake, "braking envelope"
         return max(out, 0.0), why

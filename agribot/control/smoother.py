@@ -58,6 +58,24 @@ def _step(target: float, value: float, rate: float, accel: float, decel: float, 
     return new, rate
 
 
+def coast_ceiling(left: float, dt: float, decel: float) -> float:
+    """The speed ceiling [m/s] from which the robot, braking at ``decel`` [m/s²] one tick of
+    ``dt`` [s] at a time, stands on the first tick its target is lost, ``left`` [s] from now.
+
+    A target is lost on the first tick after ``left`` has run out (the tracker's checks are
+    "older than", :meth:`~agribot.perception.tracking.PersonTracker.time_to_lost`): the ticks
+    still fresh after this one are n = floor(left / dt), the robot may take n + 1 braking steps,
+    and the ceiling is decel·dt·(n + 1). ``decel·(left + dt)`` agreed with it only when ``left``
+    is a whole number of ticks; between ticks it let the last fresh tick keep up to one tick's
+    braking too much, and the stop on the loss then cut past the limit (behaviour eval seed
+    122100: 0.139 m/s to 0 in one tick). ``inf`` for an infinite ``left``, 0 for none."""
+    if not math.isfinite(left):
+        return math.inf
+    if left < 0.0 or dt <= 0.0:
+        return 0.0
+    return decel * dt * (math.floor(left / dt + 1e-9) + 1)
+
+
 @dataclass
 class FallingCeiling:
     """One direction's governor ceiling [m/s] and how fast it falls (``fall`` [m/s²], low-passed;

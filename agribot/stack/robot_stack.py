@@ -17,7 +17,7 @@ from agribot.config.robot import Camera
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, outline_distance
-from agribot.control.smoother import VelocitySmoother
+from agribot.control.smoother import VelocitySmoother, coast_ceiling
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
 from agribot.core.geodesy import LocalFrame
 from agribot.core.sensing import CameraImage, Detection, Intrinsics, SensorFrame
@@ -196,8 +196,10 @@ class RobotStack:
         # that when she stops the cap comes down at a rate the ramp can follow with margin
         self._receding = RecedingAllowance(c.smoothing.plan_decel_share * c.robot.max_accel)
         self._last_gaps: list[PersonGap] = []  # last tick's, to tell who is newly near on a ceiling cut
-        # the smoother's plan of the governor's braking profiles: share of the deceleration, jerk, gap margin
-        self._plan = (c.smoothing.plan_decel_share, c.smoothing.max_jerk, c.smoothing.plan_gap_margin)
+        # the smoother's plan of the governor's braking profiles: share of the deceleration, jerk, gap margin,
+        # docking shift
+        sm = c.smoothing
+        self._plan = (sm.plan_decel_share, sm.max_jerk, sm.plan_gap_margin, sm.plan_dock_noise)
         self.solid = Occluders([b for b in boxes_from_world(c.world) if b.solid])
         self.governor = SafetyGovernor(c.safety, c.robot, self.solid, c.tick)
         local = LocalFrame(c.world.origin.lat, c.world.origin.lon)
@@ -481,17 +483,13 @@ class RobotStack:
     def _loss_ceiling(self, mode: Mode, locked: int | None, t: float, dt: float) -> float:
         """The speed ceiling [m/s] of a followed worker's point carried by prediction
         (:attr:`agribot.config.robot.Smoothing.plan_target_loss`): the speed from which the robot
-        brakes at its deceleration limit to a standstill one tick after the tracker would declare
-        her lost (:meth:`~agribot.perception.tracking.PersonTracker.time_to_lost`), decel·(left + dt);
+        brakes at its deceleration limit to a standstill by the tick on which the tracker declares her
+        lost (:meth:`~agribot.perception.tracking.PersonTracker.time_to_lost`, :func:`coast_ceiling`);
         ``inf`` while her point is fresh, in modes that do not follow her, or with the plan off."""
         c = self.config
         if not c.smoothing.plan_target_loss or not mode_spec(mode).follows_locked_worker:
             return math.inf
-        left = self.tracker.time_to_lost(locked, t)
-        if not math.isfinite(left):
-            return math.inf
-        decel = c.smoothing.decel_limit(c.robot.max_accel)
-        return decel * (left + dt)
+        return coast_ceiling(self.tracker.time_to_lost(locked, t), dt, c.smoothing.decel_limit(c.robot.max_accel))
 
     def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf, held: float = math.inf) -> str:
         """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
