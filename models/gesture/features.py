@@ -146,12 +146,15 @@ def joint_visibility(window: np.ndarray) -> np.ndarray:
     return (window[..., 3] >= MIN_JOINT_CONFIDENCE) & np.isfinite(window[..., :3]).all(-1)
 
 
+_REQUIRED_IDX = np.array(REQUIRED_JOINTS)
+
+
 def arms_readable(window: np.ndarray) -> np.ndarray:
     """Whether each window shows both shoulders and elbows often enough to read a gesture.
 
     Shape: (N, T, 17, 4) -> (N,) bool. Wrists may be missing (out of the image).
     """
-    vis = joint_visibility(check_window(window))[..., list(REQUIRED_JOINTS)]  # (N, T, 4)
+    vis = joint_visibility(check_window(window)[:, :, _REQUIRED_IDX])  # (N, T, 4): only the joints it needs
     return (vis.mean(axis=1) >= MIN_ARM_VISIBLE).all(axis=1)
 
 
