@@ -88,3 +88,69 @@ def test_recording_plays_back_with_aligned_metric_depth(tmp_path: Path) -> None:
 def test_missing_recording_is_named(tmp_path: Path) -> None:
     with pytest.raises(SourceError, match=r"gone\.bag"):
         open_source(f"realsense:{tmp_path / 'gone.bag'}")
+
+
+class _FakeFrame:
+    def __init__(self, ts: float, data: np.ndarray, fmt=None) -> None:  # type: ignore[no-untyped-def]
+        self.ts, self.data, self.fmt = ts, data, fmt
+
+    def __bool__(self) -> bool:
+        return True
+
+    def get_timestamp(self) -> float:
+        return self.ts
+
+    def get_data(self) -> np.ndarray:
+        return self.data
+
+    def get_units(self) -> float:
+        return 0.001
+
+    def get_profile(self):  # type: ignore[no-untyped-def]
+        frame = self
+
+        class _Profile:
+            def format(self):  # type: ignore[no-untyped-def]
+                return frame.fmt
+
+            def as_video_stream_profile(self):  # type: ignore[no-untyped-def]
+                return self
+
+            def get_intrinsics(self):  # type: ignore[no-untyped-def]
+                i = rs.intrinsics()
+                i.width, i.height, i.fx, i.fy, i.ppx, i.ppy = W, H, 50.0, 51.0, 32.0, 24.0
+                return i
+
+        return _Profile()
+
+
+def test_a_colour_frame_paired_with_another_frames_depth_is_dropped() -> None:
+    """Under load librealsense's syncer paired colour frame 0 with depth frame 1 (CI): the source
+    drops such a pair instead of playing a frame with depth 33 ms off, and counts it."""
+    from agribot.sources.realsense import RealSenseSource
+
+    pairs = [(0.0, 33.3), (33.3, 33.3), (66.7, 66.7), (100.0, 133.3), (133.3, 133.3)]
+    sets = iter([(c, d) for c, d in pairs])
+
+    class _Set:
+        def __init__(self, c: float, d: float) -> None:
+            self.c = _FakeFrame(c, np.full((H, W, 3), int(c), np.uint8), rs.format.bgr8)
+            self.d = _FakeFrame(d, np.full((H, W), 1500, np.uint16))
+
+        def get_color_frame(self) -> _FakeFrame:
+            return self.c
+
+        def get_depth_frame(self) -> _FakeFrame:
+            return self.d
+
+    class _Pipe:
+        def try_wait_for_frames(self, ms: int):  # type: ignore[no-untyped-def]
+            nxt = next(sets, None)
+            return (False, None) if nxt is None else (True, _Set(*nxt))
+
+    src = object.__new__(RealSenseSource)
+    src._rs, src._pipe, src._live, src._running, src.fps, src.mismatched = rs, _Pipe(), False, True, 30.0, 0
+    src._align = type("Align", (), {"process": staticmethod(lambda f: f)})()
+    frames = list(src)
+    assert [round(f.t * 1000.0, 1) for f in frames] == [0.0, 33.4, 100.0]  # colour 33.3, 66.7, 133.3 from 33.3
+    assert src.mismatched == 2

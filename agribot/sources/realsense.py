@@ -3,7 +3,9 @@
 Recordings: ``.bag`` (librealsense before 2.59) and ``.db3`` (2.59 and later write ROS 2
 sqlite recordings). Depth is aligned to the colour image with ``rs.align`` and converted
 to metres with the depth frame's units; timestamps are the frames' own (ms -> s, relative to
-the first). Playback is not real-time, so no frame of a recording is dropped.
+the first). Playback is not real-time, so no frame of a recording is dropped for speed; a
+colour frame the syncer paired with a depth frame more than half a frame period away is
+dropped (``mismatched``), not played with the wrong depth.
 
 Needs the optional extra ``agribot[realsense]`` (and libusb on Linux).
 """
@@ -75,6 +77,7 @@ class RealSenseSource:
             self._pipe.stop()
             raise
         self._align = rs.align(rs.stream.color)
+        self.mismatched = 0  # colour/depth pairs more than half a frame apart, dropped
         self._running = True
 
     def __iter__(self) -> Iterator[Frame]:
@@ -91,6 +94,11 @@ class RealSenseSource:
             frames = self._align.process(frames)
             c, d = frames.get_color_frame(), frames.get_depth_frame()
             if not c or c.get_timestamp() == last:  # playback may hand the same frameset twice
+                continue
+            if d and self.fps and abs(c.get_timestamp() - d.get_timestamp()) > 500.0 / self.fps:
+                # librealsense's syncer, busy, may pair a colour frame with the next depth frame: a
+                # person's depth a frame off. Such a pair is dropped (``mismatched`` counts them).
+                self.mismatched += 1
                 continue
             last = c.get_timestamp()
             color = np.asanyarray(c.get_data())
