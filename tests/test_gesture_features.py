@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from agribot.core.body import Body, BodyDims, body_to_world
+from agribot.core.skeleton import Joint
 from agribot.gestures import GestureStyle, gesture_posture
 from agribot.sim.locomotion import idle_posture
 from models.gesture.features import (
@@ -85,11 +86,41 @@ def test_wrong_window_shape_raises_a_clear_error() -> None:
         window_features(np.zeros((10, 17, 4)))
 
 
-def test_missing_elbow_makes_the_window_unreadable() -> None:
+def test_a_hidden_raised_elbow_makes_the_window_unreadable() -> None:
     w = _window("left_hand_wave", math.pi)
     assert arms_readable(w)[0]
-    w[:, :, 7, 3] = 0.1  # left elbow at low confidence throughout (occluded)
+    w[:, :, 7, 3] = 0.1  # the waving left elbow, above its shoulder, at low confidence throughout (occluded)
     assert not arms_readable(w)[0]
+
+
+def test_a_hanging_arm_behind_foliage_leaves_the_other_arms_gesture_readable() -> None:
+    """The idle right arm hangs behind a crop (elbow in the image at low confidence, below its
+    shoulder, wrist unseen): the left-hand wave is still read, with the right elbow flagged
+    unseen. The same elbow cut off by the image (NaN), both elbows hidden, a hidden elbow whose
+    wrist is seen or one raised leave nothing to read; nor does the rule the shipped weights were
+    trained with."""
+    w = _window("left_hand_wave", math.pi)
+    assert (w[0, :, Joint.RIGHT_ELBOW, 2] < w[0, :, Joint.RIGHT_SHOULDER, 2]).all()
+    hidden = w.copy()
+    hidden[:, :, [Joint.RIGHT_ELBOW, Joint.RIGHT_WRIST], 3] = 0.2
+    assert arms_readable(hidden)[0]
+    f = window_features(hidden)[0]
+    assert np.isfinite(f).all()
+    assert (f[:, _col("seen_right_elbow")] == 0.0).all() and (f[:, _col("seen_left_elbow")] == 1.0).all()
+    cut = hidden.copy()
+    cut[:, :, Joint.RIGHT_ELBOW, :3] = np.nan
+    assert not arms_readable(cut)[0]
+    both = hidden.copy()
+    both[:, :, Joint.LEFT_ELBOW, 2] = 1.0  # the left elbow hanging too, and hidden
+    both[:, :, Joint.LEFT_ELBOW, 3] = 0.2
+    assert not arms_readable(both)[0]
+    forearm = hidden.copy()
+    forearm[:, :, Joint.RIGHT_WRIST, 3] = 0.9  # its wrist seen: a forearm raised in front, not a hanging arm
+    assert not arms_readable(forearm)[0]
+    raised = hidden.copy()
+    raised[:, :, Joint.RIGHT_ELBOW, 2] = 1.6  # hidden, but raised: maybe half of a both-hands wave
+    assert not arms_readable(raised)[0]
+    assert not arms_readable(hidden, hidden_low=False)[0]
 
 
 def test_a_wrist_out_of_the_image_is_readable_and_flagged() -> None:

@@ -114,12 +114,20 @@ class Recorded:
     elbows: dict[float, np.ndarray] = field(default_factory=dict)
 
 
+def trained_hidden_low(model: GestureModel) -> bool:
+    """Whether ``model`` was trained on windows with an elbow hidden low
+    (``TrainConfig.hidden_arm_windows``): its calibration reads windows by the same rule, so that
+    ``--calibrate-only`` on the shipped weights reproduces their stored point."""
+    return bool(model.meta.get("config", {}).get("hidden_arm_windows", False))
+
+
 def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
-             onset: float = 0.0) -> Recorded:  # fmt: skip
-    """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier."""
+             onset: float = 0.0, hidden_low: bool = False) -> Recorded:  # fmt: skip
+    """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier
+    (readable by :func:`~models.gesture.features.arms_readable` with ``hidden_low``)."""
     T = WINDOW_SAMPLES
     w = np.stack([frames[i:i + T] for i in range(len(frames) - T + 1)])
-    ok = arms_readable(w)
+    ok = arms_readable(w, hidden_low)
     p = np.full((len(w), n_classes), np.nan)
     if ok.any():
         p[ok] = clf.many(window_features(w[ok]))
@@ -140,12 +148,13 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     clf, n_classes = model.streaming(), len(model.classes)
+    hidden = trained_hidden_low(model)
     out = []
     for ki, kind in enumerate(STREAM_KINDS):
         for j in range(streams):
             rng = np.random.default_rng([seed, stream, 6, ki, j])
             _, frames, _ = idle_stream(kind, seconds, rng, subjects[int(rng.integers(0, n_subjects))])
-            out.append(_windows(clf, n_classes, frames, None))
+            out.append(_windows(clf, n_classes, frames, None, hidden_low=hidden))
     cmap = default_command_map()
     for ci, label in enumerate(model.classes):
         if label not in cmap:
@@ -153,13 +162,13 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
         for k in range(clips):
             frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects,
                                             ATTEMPT_HOLD_S)  # fmt: skip
-            out.append(_windows(clf, n_classes, frames, label, onset))
-    return out + real_sequences(clf, n_classes, model.classes, real_root)
+            out.append(_windows(clf, n_classes, frames, label, onset, hidden))
+    return out + real_sequences(clf, n_classes, model.classes, real_root, hidden_low=hidden)
 
 
 def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[str],
                    root: str | os.PathLike[str] | None = None,
-                   subjects: Sequence[int] | None = None) -> list[Recorded]:  # fmt: skip
+                   subjects: Sequence[int] | None = None, hidden_low: bool = False) -> list[Recorded]:  # fmt: skip
     """Every real UTD-MHAD clip of the *training* subjects s1-s5 as the real-data eval streams
     it (placed 3 m ahead, facing the robot, a lead-in and a tail): the right-hand waves as
     detection clips, the rest as non-command streams. Empty when the folder is absent."""
@@ -174,7 +183,7 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        out.append(replace(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S), real=True))
+        out.append(replace(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S, hidden_low), real=True))
     return out
 
 

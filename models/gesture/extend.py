@@ -88,9 +88,10 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
         if GESTURES[c].motion is None:
             raise ValueError(f"gesture {c!r} has no synthesised motion to train its row on")
     classes = (*base.classes, *new)
-    fresh = build_windows(new, clips, seed, "train", subjects, 2, balance=False)
+    hidden = bool(base.meta.get("config", {}).get("hidden_arm_windows", False))  # read as the base was trained
+    fresh = build_windows(new, clips, seed, "train", subjects, 2, balance=False, hidden_low=hidden)
     replay = build_windows(base.classes, replay_clips, seed + 1, "train", subjects, 2, balance=False,
-                           stream_seconds=60.0)  # fmt: skip
+                           stream_seconds=60.0, hidden_low=hidden)  # fmt: skip
     h = np.concatenate([hidden_features(base, replay.features), hidden_features(base, fresh.features)])
     y = np.concatenate([replay.labels, fresh.labels + len(base.classes)])
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)

@@ -32,9 +32,10 @@ Extras (``FEATURE_SETS["full"]``; measured by ``agribot eval gesture``'s ablatio
   may leave the image (a hanging hand below the frame close to the robot, a raised hand
   above it), and the network learns what a missing wrist means from where the elbow is.
 
-Readability (:func:`arms_readable`): both shoulders and both elbows must be seen in at
-least ``MIN_ARM_VISIBLE`` of the samples; wrists may be missing (their features are then
-zero and their ``seen_*`` flags say so).
+Readability (:func:`arms_readable`): both shoulders and at least one elbow must be seen in at
+least ``MIN_ARM_VISIBLE`` of the samples, and the other elbow either as well or *hidden low*
+(in the image at low confidence below its shoulder: crop foliage in front of a hanging arm);
+wrists may be missing. A missing joint's features are zero and its ``seen_*`` flag says so.
 """
 
 from __future__ import annotations
@@ -58,7 +59,8 @@ ARM_CHAIN: tuple[int, ...] = (
     Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW,
     Joint.RIGHT_ELBOW, Joint.LEFT_WRIST, Joint.RIGHT_WRIST,
 )  # fmt: skip
-#: Joints a gesture cannot be read without: both shoulders and both elbows.
+#: The joints a gesture is read from: both shoulders and both elbows (one elbow may be hidden low,
+#: :func:`arms_readable`).
 REQUIRED_JOINTS: tuple[int, ...] = (
     Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW,
 )  # fmt: skip
@@ -147,15 +149,39 @@ def joint_visibility(window: np.ndarray) -> np.ndarray:
 
 
 _REQUIRED_IDX = np.array(REQUIRED_JOINTS)
+_ELBOWS = np.array([Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW])
+_WRISTS = np.array([Joint.LEFT_WRIST, Joint.RIGHT_WRIST])
+_SHOULDERS = np.array([Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER])
 
 
-def arms_readable(window: np.ndarray) -> np.ndarray:
-    """Whether each window shows both shoulders and elbows often enough to read a gesture.
+def arms_readable(window: np.ndarray, hidden_low: bool = True) -> np.ndarray:
+    """Whether each window shows the arms well enough to read a gesture: both shoulders and at
+    least one elbow seen on ``MIN_ARM_VISIBLE`` of the samples, the other elbow seen as often or
+    (``hidden_low``) that whole arm hidden low as often -- the elbow in the image (finite
+    coordinates) at a confidence below ``MIN_JOINT_CONFIDENCE`` (something in front of it) and
+    lower than its shoulder [m, robot z], and its wrist not seen.
+    ``hidden_low=False``: both elbows must be seen (the rule the shipped weights were trained and
+    calibrated with, ``TrainConfig.hidden_arm_windows``).
 
-    Shape: (N, T, 17, 4) -> (N,) bool. Wrists may be missing (out of the image).
+    Shape: (N, T, 17, 4) -> (N,) bool. Wrists may be missing (out of the image). A worker in a
+    crop often has her hanging arm behind the foliage while she signals with the other: on
+    held-out synthetic attempts that was 8 of the 14 in-view misses facing the robot when both
+    elbows had to be seen. A raised arm hidden, or cut off by the image's top edge, still makes
+    the window unreadable (it may be half of a both-hands wave, which one arm would misread as a
+    one-hand command; :func:`models.gesture.swing.overhead_wave` reads those windows), and so
+    does a hidden elbow whose wrist is seen (a forearm raised in front: the fist, unread).
     """
-    vis = joint_visibility(check_window(window)[:, :, _REQUIRED_IDX])  # (N, T, 4): only the joints it needs
-    return (vis.mean(axis=1) >= MIN_ARM_VISIBLE).all(axis=1)
+    w = check_window(window)
+    vis = joint_visibility(w[:, :, _REQUIRED_IDX]).mean(axis=1) >= MIN_ARM_VISIBLE  # (N, 4): shoulders, elbows
+    shoulders, elbows = vis[:, :2].all(axis=1), vis[:, 2:]
+    if not hidden_low or (elbows.all(axis=1) | ~shoulders | ~elbows.any(axis=1)).all():
+        return shoulders & elbows.all(axis=1)  # nothing to look at: every window decided by sight
+    el, sh = w[:, :, _ELBOWS], w[:, :, _SHOULDERS]  # (N, T, 2, 4)
+    with np.errstate(invalid="ignore"):
+        low = np.isfinite(el[..., :3]).all(-1) & (el[..., 3] < MIN_JOINT_CONFIDENCE) & (el[..., 2] < sh[..., 2])
+    wrist_unseen = ~joint_visibility(w[:, :, _WRISTS])
+    hidden_low = (low.mean(axis=1) >= MIN_ARM_VISIBLE) & (wrist_unseen.mean(axis=1) >= MIN_ARM_VISIBLE)  # (N, 2)
+    return shoulders & elbows.any(axis=1) & (elbows | hidden_low).all(axis=1)
 
 
 def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

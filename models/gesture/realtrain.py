@@ -169,7 +169,8 @@ WAVE_VARIANTS = {"right_hand_wave": None, "left_hand_wave": mirrored, "both_hand
 
 def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int = 2,
                  root: str | os.PathLike[str] | None = None,
-                 subjects: Sequence[int] = TRAIN_SUBJECTS, command_factor: int = 1) -> WindowSet:  # fmt: skip
+                 subjects: Sequence[int] = TRAIN_SUBJECTS, command_factor: int = 1,
+                 hidden_low: bool = True) -> WindowSet:  # fmt: skip
     """Training windows from the real UTD-MHAD clips of ``subjects`` (module docstring).
 
     A clip of a command class (the real right-hand waves: 20 clips against 500 of other motion)
@@ -203,7 +204,8 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
         for label, frames, vi in variants:
             if label in index:
                 _add_views(parts, rec.times, frames, label, index, standing, (seed, a, s, t, vi),
-                           copies * (command_factor if label not in IDLE_CLASSES else 1), stride)  # fmt: skip
+                           copies * (command_factor if label not in IDLE_CLASSES else 1), stride,
+                           hidden_low)  # fmt: skip
     if not parts.feats:
         raise RealDataMissingError(f"{folder}: no UTD-MHAD clip of subjects {tuple(subjects)} found")
     f, y, sid, d, _ = parts.arrays()
@@ -211,7 +213,8 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
 
 
 def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label: str, index: dict[str, int],
-               standing: int, key: tuple[int, ...], n_views: int, stride: int) -> None:  # fmt: skip
+               standing: int, key: tuple[int, ...], n_views: int, stride: int,
+               hidden_low: bool = True) -> None:  # fmt: skip
     """``n_views`` random views of one real clip, windowed and labelled by arm motion, into ``parts``."""
     seed, a, s, t, vi = key
     T = WINDOW_SAMPLES
@@ -225,7 +228,7 @@ def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label
         ys = np.where(energy >= MOVING_M_S, index[label], np.where(energy <= STILL_M_S, standing, -1))
         windows = np.stack([view[i:i + T] for i in starts])
         thin = np.random.default_rng([*rng_key[:6], 9, vi]).random(len(ys)) < STILL_KEEP
-        keep = arms_readable(windows) & (ys >= 0) & ((ys != standing) | thin)
+        keep = arms_readable(windows, hidden_low) & (ys >= 0) & ((ys != standing) | thin)
         if keep.any():
             parts.add(windows[keep], ys[keep], SUBJECT_OFFSET + s)
 

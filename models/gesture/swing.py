@@ -184,8 +184,9 @@ OVERHEAD_SWING_M = 0.06  # [m] reversal threshold of a raised wrist's sideways m
 def overhead_wave(windows: np.ndarray) -> np.ndarray:
     """Whether each window shows both hands raised and waving although an arm is partly hidden.
 
-    The network needs both shoulders and elbows (:func:`models.gesture.features.arms_readable`);
-    a bystander half hidden behind the locked worker shows one shoulder or one elbow, and his
+    The network needs both shoulders and elbows, or one elbow hidden low behind foliage
+    (:func:`models.gesture.features.arms_readable`); a bystander half hidden behind the locked
+    worker shows one shoulder or one elbow, and his
     emergency stop was never read (issue 14: 9 of 35 missed on one set of evaluation missions).
     This rule reads such windows without them: both wrists seen at or above the highest seen
     shoulder (less :data:`OVERHEAD_BELOW`) in at least :data:`OVERHEAD_SEEN` of the samples, and

@@ -432,6 +432,7 @@ def build_windows(
     keep_windows: bool = False,
     stream_seconds: float = 0.0,
     hard_negative_clips: int = 0,
+    hidden_low: bool = True,
 ) -> WindowSet:
     """Generate a balanced labelled window set, deterministic in ``(seed, split)``.
 
@@ -444,6 +445,8 @@ def build_windows(
     the most behaviours, and idle windows are the hard negatives of every command).
     ``hard_negative_clips`` adds, after balancing, that many ``standing`` clips of each
     :data:`HARD_NEGATIVE_KINDS` behaviour (the look-alikes of commands; training only).
+    ``hidden_low``: :func:`~models.gesture.features.arms_readable`'s rule for an elbow hidden low
+    (the recogniser's default; training passes ``TrainConfig.hidden_arm_windows``).
     """
     from models.gesture.features import arms_readable
 
@@ -459,7 +462,7 @@ def build_windows(
             windows, labels = clip_windows(clip, stride)
             if not len(windows):
                 continue
-            keep = arms_readable(windows) & np.array([lab in index for lab in labels])
+            keep = arms_readable(windows, hidden_low) & np.array([lab in index for lab in labels])
             if not keep.any():
                 continue
             parts.add(windows[keep], np.array([index[lab] for lab, k_ in zip(labels, keep, strict=True) if k_]), sid)
@@ -474,7 +477,7 @@ def build_windows(
                 starts = np.arange(0, len(times) - T + 1, stride)
                 windows = np.stack([frames[i:i + T] for i in starts])
                 wl = [labs[i] if len(set(labs[i:i + T])) == 1 else None for i in starts]
-                keep = arms_readable(windows) & np.array([lab in index for lab in wl])
+                keep = arms_readable(windows, hidden_low) & np.array([lab in index for lab in wl])
                 if not keep.any():
                     continue
                 parts.add(windows[keep], np.array([index[lab] for lab, k_ in zip(wl, keep, strict=True) if k_]), sid)
@@ -492,7 +495,8 @@ def build_windows(
         f, y, s, d = f[sel], y[sel], s[sel], d[sel]
         w = w[sel] if w is not None else None
     if hard_negative_clips > 0 and "standing" in index:
-        extra = _hard_negative_windows(hard_negative_clips, seed, stream, subjects, index["standing"], stride)
+        extra = _hard_negative_windows(hard_negative_clips, seed, stream, subjects, index["standing"], stride,
+                                       hidden_low)
         f, y, s, d = (np.concatenate([a, b]) for a, b in zip((f, y, s, d), extra[:4], strict=True))
         w = np.concatenate([w, extra[4]]) if w is not None else None
     return WindowSet(f, y, s, d, tuple(classes), w)
@@ -502,7 +506,7 @@ HARD_NEGATIVE_KINDS = ("head", "reach", "face")  # standing behaviours that look
 
 
 def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Subject], standing: int,
-                           stride: int) -> tuple[np.ndarray, ...]:  # fmt: skip
+                           stride: int, hidden_low: bool = True) -> tuple[np.ndarray, ...]:  # fmt: skip
     """Readable windows of ``n`` standing clips per :data:`HARD_NEGATIVE_KINDS` behaviour,
     random sensor per clip, from their own random stream ``[seed, stream, 5, kind, k]``.
     Returns features (W, T, F), labels (W,), subject ids (W,), distances (W,) [m], windows."""
@@ -516,7 +520,7 @@ def _hard_negative_windows(n: int, seed: int, stream: int, subjects: Sequence[Su
             windows, _ = clip_windows(make_clip("standing", rng, subjects[sid], sid, standing_kind=kind), stride)
             if not len(windows):
                 continue
-            windows = windows[arms_readable(windows)]
+            windows = windows[arms_readable(windows, hidden_low)]
             if len(windows):
                 parts.add(windows, np.full(len(windows), standing), sid)
     return parts.arrays()

@@ -57,6 +57,8 @@ class TrainConfig:
     input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
     real_copies: int = 4  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
     real_command_factor: int = 4  # views of a real command clip (right-hand wave) per view of other real motion
+    hidden_arm_windows: bool = False  # train (and calibrate) on windows with an elbow hidden low as well
+    #   (features.arms_readable); the shipped weights were not: both elbows seen
 
 
 @dataclass
@@ -163,6 +165,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="random views of each real UTD-MHAD training clip (subjects s1-s5); 0: synthetic only")
     p.add_argument("--real-command-factor", type=int, default=d.real_command_factor,
                    help="views of a real command clip (right-hand wave) per view of other real motion")
+    p.add_argument("--hidden-arm-windows", action="store_true",
+                   help="also train and calibrate on windows with one elbow hidden low (behind foliage); the "
+                        "recogniser reads them either way (models/gesture/features.py: arms_readable)")
     p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA or ../shared/data)")
     p.add_argument("--classes", nargs="+", default=None,
                    help="gesture classes (default: the whole registered vocabulary)")
@@ -214,7 +219,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          feature_set=args.features,
                          max_epochs=args.max_epochs, threads=args.threads,
                          input_noise=args.input_noise, real_copies=args.real_copies,
-                         real_command_factor=args.real_command_factor)  # fmt: skip
+                         real_command_factor=args.real_command_factor,
+                         hidden_arm_windows=args.hidden_arm_windows)  # fmt: skip
     if args.cross_subject:
         return _cross_subject_main(args, config, classes, argv)
     if args.calibrate_only or args.card_only:
@@ -233,14 +239,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
                          config.stride, stream_seconds=config.stream_seconds,
-                         hard_negative_clips=config.hard_negative_clips)  # fmt: skip
+                         hard_negative_clips=config.hard_negative_clips,
+                         hidden_low=config.hidden_arm_windows)  # fmt: skip
     n_synth = len(data.labels)
     if config.real_copies > 0:
         from models.gesture.realtrain import RealDataMissingError, real_windows
 
         try:
             real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
-                                command_factor=config.real_command_factor)  # fmt: skip
+                                command_factor=config.real_command_factor,
+                                hidden_low=config.hidden_arm_windows)  # fmt: skip
         except RealDataMissingError as exc:
             print(f"agribot train gesture: {exc}", file=sys.stderr)
             return 2
@@ -376,7 +384,8 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     t0 = time.perf_counter()
     synth = build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
                           config.stride, stream_seconds=config.stream_seconds,
-                          hard_negative_clips=config.hard_negative_clips)  # fmt: skip
+                          hard_negative_clips=config.hard_negative_clips,
+                          hidden_low=config.hidden_arm_windows)  # fmt: skip
     if log is not None:
         log(f"{len(synth.labels)} synthetic windows in {time.perf_counter() - t0:.0f} s")
     paths: dict[int, Path] = {}
@@ -504,7 +513,8 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         + f": {meta['windows']} windows ({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
         "Validation: 25 % of the subjects.",
         "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: a window needs "
-        "both shoulders and elbows, wrists may be missing and are flagged per sample), camera "
+        "both shoulders and one elbow seen, the other seen or hidden low behind foliage, wrists may be "
+        "missing; missing joints are flagged per sample), camera "
         "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
         "±70°. Hard negatives in `standing`: hand to the face or head (scratching), reaching "
         "forward to a crate, turning on the spot, carrying, harvesting and loading; the released "
