@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -261,31 +263,44 @@ def test_a_bystander_walking_towards_the_robot_is_braked_for_within_the_limit() 
     assert max(steps) <= ROBOT.max_accel + 0.01
 
 
-def _pass_a_bystander(margin: float, jump_every: int = 7, jump: float = 0.08) -> float:
-    """The robot follows at 0.5 m/s past a bystander standing 1 m aside, 3.5 m ahead; every
-    ``jump_every`` ticks his perceived position jumps ``jump`` (8 cm) nearer for a tick (range noise while he
-    waves, the e-stop family's missions). The stack's plan (decel share, jerk, gap ``margin``) is the
-    smoother's ceiling and the governor governs. Returns the largest speed step [m/s²]."""
-    from agribot.control.safety import PersonGap, SafetyGovernor
+def _ride(v: float, x: float, ticks: int, seen: Callable[[int, float], list[Any]], gap_margin: float = 0.0,
+          dock_noise: float = 0.0) -> tuple[float, float]:
+    """The robot wants ``v`` [m/s] towards the people ``seen(tick, x)`` perceives (robot frame; ``x``
+    [m] the true distance ahead, shrinking as it drives) for ``ticks`` ticks: the stack's plan
+    (decel share, jerk, ``gap_margin``, ``dock_noise``) is the smoother's ceiling and the governor
+    governs. Returns the largest speed step [m/s²] and the final ``x``."""
+    from agribot.control.safety import SafetyGovernor
     from agribot.core.world import Occluders
     from agribot.mission import Safety
 
     gov, cfg = SafetyGovernor(Safety(), ROBOT, Occluders([])), Smoothing()
     sm = VelocitySmoother(cfg, ROBOT)
-    v, x, dt = 0.5, 3.5, 0.1
+    wanted, dt = v, 0.1
     sm.v = sm.target = sm.wanted = v
     worst = 0.0
-    for k in range(60):
-        seen = x - (jump if k % jump_every == 0 else 0.0)
-        people = [PersonGap(seen, -1.0)]
-        ceiling = gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk, margin)
-        cmd, _ = sm.smooth(0.5, 0.0, dt, ceiling=ceiling)
+    for k in range(ticks):
+        people = seen(k, x)
+        ceiling = gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk, gap_margin, dock_noise)
+        cmd, _ = sm.smooth(wanted, 0.0, dt, ceiling=ceiling)
         out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
         sm.sent(out.v, 0.0)
         worst = max(worst, abs(out.v - v) / dt)
         v = out.v
         x -= v * dt
-    return worst
+    return worst, x
+
+
+def _pass_a_bystander(margin: float, jump_every: int = 7, jump: float = 0.08) -> float:
+    """The robot follows at 0.5 m/s past a bystander standing 1 m aside, 3.5 m ahead; every
+    ``jump_every`` ticks his perceived position jumps ``jump`` (8 cm) nearer for a tick (range noise while he
+    waves, the e-stop family's missions). The stack's plan (decel share, jerk, gap ``margin``) is the
+    smoother's ceiling and the governor governs. Returns the largest speed step [m/s²]."""
+    from agribot.control.safety import PersonGap
+
+    def seen(k: int, x: float) -> list[Any]:
+        return [PersonGap(x - (jump if k % jump_every == 0 else 0.0), -1.0)]
+
+    return _ride(0.5, 3.5, 60, seen, gap_margin=margin)[0]
 
 
 def test_a_plan_margin_brakes_for_a_jumping_gap_within_the_limit() -> None:
@@ -353,26 +368,10 @@ def test_the_loading_approach_is_planned_within_the_limit() -> None:
     from agribot.core.world import Occluders
     from agribot.mission import Safety
 
-    def approach() -> tuple[float, float]:
-        gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
-        cfg = Smoothing()
-        sm = VelocitySmoother(cfg, ROBOT)
-        v, x, dt = 0.35, 0.15 + ROBOT.length / 2.0 + Safety().loading_gap, 0.1
-        sm.v = sm.target = sm.wanted = v
-        worst = 0.0
-        for _ in range(60):
-            people = [PersonGap(x, 0.0, loading_approach=True, followed=True)]
-            cmd, _ = sm.smooth(0.35, 0.0, dt, ceiling=gov.speed_limit(1.0, people, cfg.plan_decel_share, cfg.max_jerk))
-            out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=people, perception_age=0.0, estop=False)
-            sm.sent(out.v, 0.0)
-            worst = max(worst, abs(out.v - v) / dt)
-            v = out.v
-            x -= v * dt
-        return worst, x - ROBOT.length / 2.0
-
-    worst, gap = approach()
-    assert worst <= ROBOT.max_accel + 0.01
-    assert Safety().loading_gap - 0.01 <= gap <= Safety().loading_gap + 0.06
+    for dock in (0.0, Smoothing().plan_dock_noise):  # without and with the stack's docking shift
+        worst, gap = _loading_approach(0.15, 60, jitter=0.0, dock_noise=dock, seed=0)
+        assert worst <= ROBOT.max_accel + 0.01
+        assert Safety().loading_gap - 0.01 <= gap <= Safety().loading_gap + 0.06
     # the plan by hand, 0.09 m of room: a = 0.9 * 0.8 = 0.72, tau = 0.1 + 0.72 / (2 * 4) = 0.19 s,
     # v = -a tau + sqrt((a tau)^2 + 2 a room) = 0.248 m/s (the governor's own envelope: 0.307)
     gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
@@ -405,30 +404,26 @@ def test_the_ride_figures_can_name_the_ceiling_behind_a_step() -> None:
 
 
 
-def _noisy_loading_approach(dock_noise: float, seed: int) -> tuple[float, float]:
-    """The loading approach of the test above with her perceived position jittering by up to
-    ±2 cm a tick (a jump of up to 4 cm): the worst speed step [m/s²] and her true final gap [m]."""
-    from agribot.control.safety import PersonGap, SafetyGovernor
-    from agribot.core.world import Occluders
+def _loading_approach(room: float, ticks: int, jitter: float, dock_noise: float, seed: int) -> tuple[float, float]:
+    """She stands still, loading, ``room`` [m] beyond the loading gap; the robot drives 0.35 m/s
+    towards her (:func:`_ride`, ``dock_noise`` [m] the plan's docking shift), her perceived
+    position jittering by up to ±``jitter`` [m] a tick. Returns the worst speed step [m/s²] and
+    her true final gap [m] after ``ticks`` ticks."""
+    from agribot.control.safety import PersonGap
     from agribot.mission import Safety
 
     rng = np.random.default_rng(seed)
-    gov = SafetyGovernor(Safety(), ROBOT, Occluders([]))
-    cfg = Smoothing()
-    sm = VelocitySmoother(cfg, ROBOT)
-    v, x, dt = 0.35, 0.3 + ROBOT.length / 2.0 + Safety().loading_gap, 0.1
-    sm.v = sm.target = sm.wanted = v
-    worst = 0.0
-    for _ in range(80):
-        seen = [PersonGap(x + rng.uniform(-0.02, 0.02), 0.0, loading_approach=True, followed=True)]
-        ceiling = gov.speed_limit(1.0, seen, cfg.plan_decel_share, cfg.max_jerk, 0.0, dock_noise)
-        cmd, _ = sm.smooth(0.35, 0.0, dt, ceiling=ceiling)
-        out = gov.govern(cmd, 0.0, pose=(0.0, 0.0, 0.0), people=seen, perception_age=0.0, estop=False)
-        sm.sent(out.v, 0.0)
-        worst = max(worst, abs(out.v - v) / dt)
-        v = out.v
-        x -= v * dt
+
+    def seen(k: int, x: float) -> list[Any]:
+        return [PersonGap(x + rng.uniform(-jitter, jitter), 0.0, loading_approach=True, followed=True)]
+
+    worst, x = _ride(0.35, room + ROBOT.length / 2.0 + Safety().loading_gap, ticks, seen, dock_noise=dock_noise)
     return worst, x - ROBOT.length / 2.0
+
+
+def _noisy_loading_approach(dock_noise: float, seed: int) -> tuple[float, float]:
+    """:func:`_loading_approach` from 0.3 m of room with ±2 cm of jitter (a jump of up to 4 cm)."""
+    return _loading_approach(0.3, 80, jitter=0.02, dock_noise=dock_noise, seed=seed)
 
 
 def test_a_noisy_stand_off_is_reached_at_a_creep_not_stopped_from_a_drive() -> None:
