@@ -114,13 +114,6 @@ class Recorded:
     elbows: dict[float, np.ndarray] = field(default_factory=dict)
 
 
-def trained_hidden_low(model: GestureModel) -> bool:
-    """Whether ``model`` was trained on windows with an elbow hidden low
-    (``TrainConfig.hidden_arm_windows``): its calibration reads windows by the same rule, so that
-    ``--calibrate-only`` on the shipped weights reproduces their stored point."""
-    return bool(model.meta.get("config", {}).get("hidden_arm_windows", False))
-
-
 def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
              onset: float = 0.0, hidden_low: bool = False) -> Recorded:  # fmt: skip
     """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier
@@ -148,7 +141,7 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     clf, n_classes = model.streaming(), len(model.classes)
-    hidden = trained_hidden_low(model)
+    hidden = model.hidden_arm_windows  # so that --calibrate-only reproduces the stored point
     out = []
     for ki, kind in enumerate(STREAM_KINDS):
         for j in range(streams):

@@ -373,7 +373,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                               int(cfg.get("stride", 2)),
                               stream_seconds=float(cfg.get("stream_seconds", 0.0)),
                               hard_negative_clips=int(cfg.get("hard_negative_clips", 0)),
-                              hidden_low=bool(cfg.get("hidden_arm_windows", False)))  # fmt: skip
+                              hidden_low=model.hidden_arm_windows)  # fmt: skip
         summary = Table(title="Seed 002 Table 2 style: macro scores on held-out synthetic subjects")
         for col in ("model", "precision", "recall", "F1", "seed 002 F1", "fit s"):
             summary.add_column(col, justify="left" if col == "model" else "right")

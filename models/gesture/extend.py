@@ -88,7 +88,7 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
         if GESTURES[c].motion is None:
             raise ValueError(f"gesture {c!r} has no synthesised motion to train its row on")
     classes = (*base.classes, *new)
-    hidden = bool(base.meta.get("config", {}).get("hidden_arm_windows", False))  # read as the base was trained
+    hidden = base.hidden_arm_windows  # windows read as the base was trained on them
     fresh = build_windows(new, clips, seed, "train", subjects, 2, balance=False, hidden_low=hidden)
     replay = build_windows(base.classes, replay_clips, seed + 1, "train", subjects, 2, balance=False,
                            stream_seconds=60.0, hidden_low=hidden)  # fmt: skip

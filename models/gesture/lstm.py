@@ -65,6 +65,13 @@ class GestureModel:
     def columns(self) -> tuple[int, ...]:
         return FEATURE_SETS[self.feature_set]
 
+    @property
+    def hidden_arm_windows(self) -> bool:
+        """Whether it was trained on windows with an elbow hidden low as well
+        (``TrainConfig.hidden_arm_windows``; :func:`models.gesture.features.arms_readable`): work
+        that reproduces its training or calibration reads windows by the same rule."""
+        return bool(self.meta.get("config", {}).get("hidden_arm_windows", False))
+
     def standardise(self, feats: np.ndarray) -> np.ndarray:
         """Select this model's feature columns and standardise. (N, T, F_all) -> (N, T, F)."""
         return ((feats[..., list(self.columns)] - self.mean) / self.std).astype(np.float32)
