@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from models.gesture.features import (
     SkeletonShapeError,
     arms_readable,
     fill_gaps,
+    fill_gaps_scan,
     resample_window,
     window_features,
 )
@@ -141,6 +143,35 @@ def test_fill_gaps_interpolates_linearly_between_seen_samples() -> None:
     assert not seen[0, 4, 10] and seen[0, 2, 10]
     expected = truth[2] + (truth[6] - truth[2]) * (4 - 2) / 4
     np.testing.assert_allclose(xyz[0, 4, 10], expected, atol=1e-9)
+
+
+def test_fill_gaps_table_matches_the_vectorised_scan_for_every_kind_of_gap() -> None:
+    # The runtime path (one interpolation matrix per visibility pattern) against the scan that
+    # large batches take: interior gaps, leading and trailing ones, joints never seen.
+    rng = np.random.default_rng(3)
+    w = rng.normal(0.0, 1.0, (200, WINDOW_SAMPLES, 17, 4))
+    w[..., 3] = rng.uniform(0.0, 1.0, w.shape[:3])  # about half the samples below the confidence floor
+    w[:20, :, 9, 3] = 0.0  # a wrist never seen
+    w[20:40, :4, 0, :3] = np.nan  # a leading gap of non-finite coordinates
+    for batch in (w[:1], w[1:5], w[5:15]):
+        xyz, seen = fill_gaps(batch)
+        np.testing.assert_allclose(xyz, fill_gaps_scan(batch, seen), atol=1e-12)
+        assert (np.isnan(xyz) == (~seen.any(axis=1))[:, None, :, None]).all()  # NaN only where never seen
+    xyz, seen = fill_gaps(w)  # a training batch: the scan itself
+    one_by_one = np.concatenate([fill_gaps(w[i:i + 1])[0] for i in range(len(w))])
+    np.testing.assert_allclose(xyz, one_by_one, atol=1e-12)
+
+
+def test_features_match_the_golden_values_the_shipped_weights_were_trained_on() -> None:
+    # 24 synthetic windows (default noise, occlusion, wrists out of the image, a joint never seen,
+    # every joint missing) and their features from the implementation that trained
+    # models/weights/gesture.pt. A change here changes what the network reads: retrain it.
+    golden = np.load(Path(__file__).parent / "data" / "gesture_features_golden.npz")
+    got = window_features(golden["windows"].astype(np.float64))
+    np.testing.assert_allclose(got, golden["features"], rtol=1e-5, atol=1e-5)
+    one = np.concatenate([window_features(golden["windows"][i:i + 1].astype(np.float64))
+                          for i in range(len(golden["windows"]))])  # fmt: skip
+    np.testing.assert_allclose(one, got, atol=1e-9)
 
 
 def test_resample_window_picks_frames_on_the_10_hz_grid_and_blends_between() -> None:

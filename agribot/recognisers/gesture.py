@@ -39,6 +39,7 @@ from models.gesture.features import (
     WINDOW_SAMPLES,
     SkeletonShapeError,
     arms_readable,
+    fill_matrices,
     resample_window,
     window_features,
 )
@@ -221,6 +222,7 @@ class NeuralGestureRecogniser:
         self._overhead = overhead_class(self.classes)  # read by rule in windows the network cannot read
         self._classify = self.model.streaming(backend)
         self.backend = self._classify.backend
+        fill_matrices(WINDOW_SAMPLES)  # built here (about 10 ms), not in the first 10 Hz tick
         self._tracks: dict[int, _Track] = {}
 
     def update(self, track_id: int, t: float, skeleton: np.ndarray) -> Estimate | None:

@@ -188,12 +188,59 @@ def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Interpolate each joint linearly over the samples it is missing in.
 
     Shape: (N, T, 17, 4) -> (xyz (N, T, 17, 3), seen (N, T, 17) bool). Leading and trailing
-    gaps copy the nearest seen sample; a joint never seen stays NaN.
+    gaps copy the nearest seen sample; a joint never seen stays NaN. A few windows of at most
+    ``_TABLE_MAX_T`` samples (the runtime's case) take one precomputed interpolation matrix per
+    visibility pattern (:func:`fill_matrices`, a matrix product instead of about twenty tiny
+    array operations); larger batches the vectorised scan (:func:`fill_gaps_scan`).
     """
     vis = joint_visibility(window)
-    xyz = np.where(vis[..., None], window[..., :3], np.nan)
     if vis.all():  # nothing to fill (a person in the open, every joint seen)
-        return xyz, vis
+        return window[..., :3].copy(), vis
+    N, T = vis.shape[:2]
+    if T > _TABLE_MAX_T or N > _TABLE_MAX_N:
+        return fill_gaps_scan(window, vis), vis
+    code = vis.transpose(0, 2, 1) @ _bits(T)  # (N, 17): bit t set where sample t is seen
+    x = np.where(vis[..., None], window[..., :3], 0.0).transpose(0, 2, 1, 3)  # (N, 17, T, 3)
+    return (fill_matrices(T)[code] @ x).transpose(0, 2, 1, 3), vis
+
+
+_TABLE_MAX_T = 10  # 2**T interpolation matrices of T x T (T = 10: 0.8 MB)
+_TABLE_MAX_N = 16  # windows per call for the table path (a gather of N x 17 matrices)
+
+
+@functools.cache
+def _bits(samples: int) -> np.ndarray:
+    return (1 << np.arange(samples)).astype(np.int64)
+
+
+@functools.cache
+def fill_matrices(samples: int) -> np.ndarray:
+    """(2**T, T, T): for each visibility pattern (bit t: sample t seen) the matrix that maps a
+    joint's T samples (zero where unseen) to the filled ones: a seen sample is kept, an unseen
+    one is the linear blend of the nearest seen samples before and after it (the nearest one
+    alone at the ends); a joint never seen gives NaN rows."""
+    T = samples
+    out = np.zeros((1 << T, T, T))
+    out[0] = np.nan
+    for code in range(1, 1 << T):
+        seen = [t for t in range(T) if code >> t & 1]
+        for t in range(T):
+            before = [s for s in seen if s <= t]
+            after = [s for s in seen if s >= t]
+            if before and after and before[-1] != after[0]:
+                p, n = before[-1], after[0]
+                w = (t - p) / (n - p)
+                out[code, t, p], out[code, t, n] = 1.0 - w, w
+            else:
+                out[code, t, before[-1] if before else after[0]] = 1.0
+    out.flags.writeable = False
+    return out
+
+
+def fill_gaps_scan(window: np.ndarray, vis: np.ndarray) -> np.ndarray:
+    """:func:`fill_gaps`'s xyz by a vectorised scan for the previous and next seen sample of
+    every joint (any T, any batch size)."""
+    xyz = np.where(vis[..., None], window[..., :3], np.nan)
     T = xyz.shape[1]
     idx = np.arange(T)[None, :, None]
     prev = np.maximum.accumulate(np.where(vis, idx, -1), axis=1)
@@ -208,7 +255,7 @@ def fill_gaps(window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     both = (has_prev & has_next)[..., None]
     filled = np.where(both, x_prev + w * (x_next - x_prev),
                       np.where(has_prev[..., None], x_prev, x_next))  # fmt: skip
-    return np.where(vis[..., None], xyz, filled), vis
+    return np.where(vis[..., None], xyz, filled)
 
 
 _reduce = np.add.reduce  # np.sum's wrapper costs more than the sum for these tiny arrays
@@ -249,13 +296,6 @@ def _time_derivative(v: np.ndarray) -> np.ndarray:
     return d * RATE_HZ
 
 
-def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angle between vectors [rad], NaN if either is zero."""
-    den = _norm(a) * _norm(b)
-    cos = _reduce(a * b, axis=-1) / np.where(den > 1e-12, den, np.nan)
-    return np.arccos(np.minimum(np.maximum(cos, -1.0), 1.0))
-
-
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return _reduce(a * b, axis=-1)
 
@@ -274,12 +314,16 @@ def _centred_times(samples: int) -> tuple[np.ndarray, float]:
     return tt, max(float(np.sum(tt * tt)), 1e-9)
 
 
-def _angle_to_vertical(v: np.ndarray) -> np.ndarray:
-    """:func:`_angle` of ``v`` to +z [rad], without building the broadcast z axis (the same
-    values: the dot product with (0, 0, 1) is the z component)."""
-    n = _norm(v)
-    cos = v[..., 2] / np.where(n > 1e-12, n, np.nan)
+def _cos_angle(dot: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """The angle between two vectors [rad] from their dot product and the product of their norms;
+    NaN where either vector is zero."""
+    cos = dot / np.where(den > 1e-12, den, np.nan)
     return np.arccos(np.minimum(np.maximum(cos, -1.0), 1.0))
+
+
+def _angle_to_vertical(v: np.ndarray) -> np.ndarray:
+    """The angle of ``v`` to +z [rad] (the dot product with (0, 0, 1) is the z component)."""
+    return _cos_angle(v[..., 2], _norm(v))
 
 
 def window_features(window: np.ndarray) -> np.ndarray:
@@ -293,48 +337,63 @@ def window_features(window: np.ndarray) -> np.ndarray:
         return _window_features(check_window(window))
 
 
+_ARM_IDX = np.array([Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_ELBOW, Joint.RIGHT_ELBOW,
+                     Joint.LEFT_WRIST, Joint.RIGHT_WRIST])  # fmt: skip
+_LEG_CHAIN_IDX = np.array([Joint.LEFT_HIP, Joint.RIGHT_HIP, Joint.LEFT_KNEE, Joint.RIGHT_KNEE,
+                           Joint.LEFT_ANKLE, Joint.RIGHT_ANKLE])  # fmt: skip
+_TORSO_IDX = np.array([Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER, Joint.LEFT_HIP, Joint.RIGHT_HIP])
+_ARM_SIGN = np.array([1.0, -1.0])[:, None]  # (left, right) arm: "left" -> each arm's "out"
+
+
 def _window_features(window: np.ndarray) -> np.ndarray:
+    # One person per 10 Hz tick is a handful of (1, 10, 2, 3) arrays, so the cost is the number of
+    # numpy calls, not their size: both arms and both legs go through each call together, every
+    # norm is taken once, and the window means share one masked mean.
     xyz, seen = fill_gaps(window)
     N, T = xyz.shape[:2]
-    J = Joint
-    sh_l, sh_r = xyz[:, :, J.LEFT_SHOULDER], xyz[:, :, J.RIGHT_SHOULDER]
-    neck = 0.5 * (sh_l + sh_r)
-    hips = 0.5 * (xyz[:, :, J.LEFT_HIP] + xyz[:, :, J.RIGHT_HIP])
-    down = _unit(hips - neck)
+    arms = xyz[:, :, _ARM_IDX].reshape(N, T, 3, 2, 3)  # (N, T, shoulder/elbow/wrist, left/right, xyz)
+    sh, el, wr = arms[:, :, 0], arms[:, :, 1], arms[:, :, 2]  # (N, T, 2, 3)
+    neck = 0.5 * (sh[:, :, 0] + sh[:, :, 1])
+    hips = 0.5 * (xyz[:, :, Joint.LEFT_HIP] + xyz[:, :, Joint.RIGHT_HIP])
+    torso = hips - neck
+    trunk_len = _norm(torso)
+    down = torso / np.where(trunk_len > 1e-9, trunk_len, np.nan)[..., None]  # _unit
     down = np.where(np.isfinite(down).all(-1, keepdims=True), down, _VERTICAL)
     up = -down
-    lat = sh_l - sh_r
+    lat = sh[:, :, 0] - sh[:, :, 1]
     left = _unit(lat - _dot(lat, up)[..., None] * up)
     fwd = _cross(left, up)
+    u, f, a = el - sh, wr - el, wr - sh
+    nu, nf, na = _norm(u), _norm(f), _norm(a)
+
+    # Window means of the finite samples, in one pass: neck (3), shoulder line (x, y), arm
+    # length per arm (2), trunk length (1).
+    means = _finite_mean(np.concatenate([neck, lat[..., :2], nu + nf, trunk_len[..., None]], axis=-1), axis=1)
+    centre, lat_mean, arm, trunk = means[:, :3], means[:, 3:5], means[:, 5:7], means[:, 7]
 
     # The view plane: horizontal across the line of sight (``across``) and vertical.
-    centre = _finite_mean(neck, axis=1)  # (N, 3)
     sight = centre.copy()
     sight[:, 2] = 0.0
     sight = _unit(sight)
     across = np.zeros_like(sight)  # z x sight
     across[:, 0], across[:, 1] = -sight[:, 1], sight[:, 0]
-    side = np.sign(_finite_mean(_dot(lat, across[:, None]), axis=1))  # +1: left shoulder at +across
+    # +1: left shoulder at +across (the mean of lat . across; lat's x and y are seen together)
+    side = np.sign(lat_mean[:, 0] * across[:, 0] + lat_mean[:, 1] * across[:, 1])
     side = np.where(side == 0, 1.0, side)
 
-    # Both arms at once: axis 2 is (left, right); ``sign`` turns "left" into each arm's "out".
-    sh = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER]]  # (N, T, 2, 3)
-    el = xyz[:, :, [J.LEFT_ELBOW, J.RIGHT_ELBOW]]
-    wr = xyz[:, :, [J.LEFT_WRIST, J.RIGHT_WRIST]]
-    sign = np.array([1.0, -1.0])[:, None]  # (2, 1)
-    u, f, a = el - sh, wr - el, wr - sh
-    arm = _finite_mean(_norm(u) + _norm(f), axis=1)  # (N, 2)
     arm = np.where(np.isfinite(arm) & (arm > 0.2), arm, 0.6)[:, None]  # (N, 1, 2) [m]
-    out = sign * left[:, :, None, :]  # (N, T, 2, 3)
-    view_out = (side[:, None, None, None] * sign) * across[:, None, None, :]  # (N, 1, 2, 3)
+    out = _ARM_SIGN * left[:, :, None, :]  # (N, T, 2, 3)
+    view_out = (side[:, None, None, None] * _ARM_SIGN) * across[:, None, None, :]  # (N, 1, 2, 3)
     down2, up2, fwd2 = down[:, :, None], up[:, :, None], fwd[:, :, None]
+    to_neck = neck[:, :, None] - sh
+    a_fwd = _dot(a, fwd2)
     arm_feats = np.empty((N, T, 2, len(_ARM_NAMES)))  # filled column by column: no stacking copies
     for k, col in enumerate((
-        _angle(u, down2),  # torso
-        _angle(u, neck[:, :, None] - sh),  # shoulder
-        _angle(-u, f),  # elbow
-        _angle(a, fwd2),  # chest
-        _dot(a, fwd2) / arm,
+        _cos_angle(_dot(u, down2), nu * _norm(down2)),  # torso
+        _cos_angle(_dot(u, to_neck), nu * _norm(to_neck)),  # shoulder
+        _cos_angle(_dot(-u, f), nu * nf),  # elbow
+        _cos_angle(a_fwd, na * _norm(fwd2)),  # chest
+        a_fwd / arm,
         _dot(a, out) / arm,
         _dot(a, up2) / arm,
         _dot(a, view_out) / arm,
@@ -346,34 +405,23 @@ def _window_features(window: np.ndarray) -> np.ndarray:
     arm_feats = arm_feats.reshape(N, T, 2 * len(_ARM_NAMES))  # (N, T, 22): left, right
     d_arm = _time_derivative(arm_feats) if T > 2 else np.zeros_like(arm_feats)
 
-    torso_pts = xyz[:, :, [J.LEFT_SHOULDER, J.RIGHT_SHOULDER, J.LEFT_HIP, J.RIGHT_HIP]]
-    body_c = _finite_mean(torso_pts, axis=2)  # (N, T, 3)
+    body_c = _finite_mean(xyz[:, :, _TORSO_IDX], axis=2)  # (N, T, 3)
     tt, tt2 = _centred_times(T)
     slope = _reduce(tt[None, :, None] * (body_c - _reduce(body_c, axis=1, keepdims=True) / T), axis=1)
     slope /= tt2  # (N, 3) [m/s]
-    speed_across = np.abs(_dot(slope, across))
-    speed_along = np.abs(_dot(slope, sight))
-    trunk = _finite_mean(_norm(hips - neck), axis=1)
     trunk = np.where(np.isfinite(trunk) & (trunk > 0.2), trunk, 0.5)[:, None]
-    pitch = _angle_to_vertical(up)
-    knees = []
-    for hip_j, knee_j, ank_j in ((J.LEFT_HIP, J.LEFT_KNEE, J.LEFT_ANKLE),
-                                 (J.RIGHT_HIP, J.RIGHT_KNEE, J.RIGHT_ANKLE)):  # fmt: skip
-        k = _angle(xyz[:, :, hip_j] - xyz[:, :, knee_j], xyz[:, :, ank_j] - xyz[:, :, knee_j])
-        knees.append(np.where(np.isfinite(k), k, np.pi))
-    ank = xyz[:, :, J.LEFT_ANKLE] - xyz[:, :, J.RIGHT_ANKLE]
-    spread = np.abs(_dot(ank, across[:, None])) / trunk
-    lift = np.abs(ank[..., 2]) / trunk
-    legs_seen = _reduce(seen[:, :, _LEG_IDX], axis=(1, 2)) / (T * len(LEG_JOINTS))
+    legs = xyz[:, :, _LEG_CHAIN_IDX].reshape(N, T, 3, 2, 3)  # (N, T, hip/knee/ankle, left/right, xyz)
+    thigh, shin = legs[:, :, 0] - legs[:, :, 1], legs[:, :, 2] - legs[:, :, 1]
+    knees = _cos_angle(_dot(thigh, shin), _norm(thigh) * _norm(shin))  # (N, T, 2)
+    ank = legs[:, :, 2, 0] - legs[:, :, 2, 1]
     body = np.empty((N, T, len(_BODY_NAMES)))  # filled column by column: no broadcast copies
-    body[..., 0] = speed_across[:, None]
-    body[..., 1] = speed_along[:, None]
-    body[..., 2] = pitch
-    body[..., 3] = knees[0]
-    body[..., 4] = knees[1]
-    body[..., 5] = np.where(np.isfinite(spread), spread, 0.0)
-    body[..., 6] = np.where(np.isfinite(lift), lift, 0.0)
-    body[..., 7] = legs_seen[:, None]
+    body[..., 0] = np.abs(_dot(slope, across))[:, None]  # speed across
+    body[..., 1] = np.abs(_dot(slope, sight))[:, None]  # speed along
+    body[..., 2] = _angle_to_vertical(up)  # torso pitch
+    body[..., 3:5] = np.where(np.isfinite(knees), knees, np.pi)
+    body[..., 5] = np.abs(_dot(ank, across[:, None])) / trunk  # ankle spread
+    body[..., 6] = np.abs(ank[..., 2]) / trunk  # ankle lift
+    body[..., 7] = (_reduce(seen[:, :, _LEG_IDX], axis=(1, 2)) / (T * len(LEG_JOINTS)))[:, None]  # legs seen
     body[..., 8:] = seen[:, :, _SEEN_IDX]
     feats = np.concatenate([arm_feats, d_arm, body], axis=-1)
     return np.where(np.isfinite(feats), feats, 0.0)
