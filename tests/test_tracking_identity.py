@@ -186,6 +186,28 @@ def test_a_stranger_never_joins_the_locked_track() -> None:
     assert tr.tracks[2].person_votes == {1: 20} and tr.tracks[1].person_votes == {0: 20}
 
 
+def test_the_locked_track_does_not_take_a_stranger_while_she_is_hidden_for_a_moment() -> None:
+    """Fuzz seed 5891: the locked worker walks along a row; for a few ticks she is hidden behind
+    a worker in other clothes a metre from her, inside the association gate. Her kept track
+    refuses that detection (clearly other clothes), the stranger gets a track of her own, and the
+    locked worker's next detections continue her track. Unkept, the same tracks swap."""
+    for keep, kept_clean in (((1,), True), ((), False)):
+        tr = PersonTracker(TrackerConfig(), 0.1)
+        t = 0.0
+        for k in range(30):
+            tr.update(t, [_looking((3.0 + 0.1 * k, 0.0), 0, RED)], lambda xy: True, keep=keep)
+            t = round(t + 0.1, 6)
+        for k in range(30, 33):  # she is behind the stranger: only the stranger is seen
+            tr.update(t, [_looking((3.0 + 0.1 * k - 0.3, -0.95), 1, GREEN)], lambda xy: True, keep=keep)
+            t = round(t + 0.1, 6)
+        for k in range(33, 40):
+            tr.update(t, [_looking((3.0 + 0.1 * k, 0.0), 0, RED),
+                          _looking((3.0 + 0.1 * k - 0.3, -1.0), 1, GREEN)], lambda xy: True, keep=keep)  # fmt: skip
+            t = round(t + 0.1, 6)
+        assert (set(tr.tracks[1].person_votes) == {0}) is kept_clean, (keep, tr.tracks[1].person_votes)
+    assert tr.tracks[1].person_votes[1] > 0  # unkept: the stranger took her track
+
+
 def test_a_noisy_far_detection_that_split_her_track_is_merged_back() -> None:
     """At 12 m depth noise can throw one detection beyond every gate; her detections then
     alternate between her track and the new one. One person, one detection per tick, same

@@ -272,6 +272,13 @@ class PersonTracker:
 
         The order is what keeps identities: a person just seen keeps their detection instead
         of a long-unseen track, whose gate spans metres, taking it (which would swap the lock).
+        A kept (locked) track with ``REJOIN_LOOKS`` descriptors refuses, in every stage, a
+        detection whose clothes are clearly not hers (:meth:`_unlikeness` beyond
+        ``appearance_gate``): when she is hidden behind a crossing worker for a tick, that
+        worker's detection, inside the gate, would otherwise become the locked track (fuzz seed
+        5891). Her own detections stay within 0.045 of her running mean (99.9th percentile,
+        simulator noise), under the gate and under the identity guard's tolerance; a detection of
+        hers refused all the same starts a young track that :meth:`_rejoin_kept` merges back.
         """
         cfg = self.config
         matched: dict[int, int] = {}
@@ -303,8 +310,12 @@ class PersonTracker:
                     d = float(np.hypot(*(observations[j].world - tr.position)))
                     if tr.anchor is not None:
                         d = min(d, float(np.hypot(*(observations[j].world - tr.anchor))))
-                    if d <= g and (ids is not stale or self._looks_alike(tr, observations[j], t)):
-                        cost[i, k] = d + cfg.appearance_cost * self._unlikeness(tr, observations[j])
+                    if d > g or (ids is stale and not self._looks_alike(tr, observations[j], t)):
+                        continue
+                    unlike = self._unlikeness(tr, observations[j])
+                    if tid in self._keep and unlike > cfg.appearance_gate:
+                        continue  # the locked worker's track never takes clearly other clothes
+                    cost[i, k] = d + cfg.appearance_cost * unlike
             rows, cols = linear_sum_assignment(cost)
             for r, c in zip(rows, cols, strict=True):
                 if cost[r, c] < 1e6:
