@@ -128,8 +128,9 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     camera sees only part of her (hands and legs leave the image), so the recogniser's word
     there is weak evidence. It is released when a harvest or walking label holds for
     ``following.near_release_after`` seconds (she turned back to the crop, or walks on), or when
-    she is more than ``following.near_hold_radius`` beyond the near stand-off or walks away faster
-    than ``WALKING_AWAY``;
+    she is more than ``following.near_hold_radius`` beyond the near stand-off (or beyond the nearest
+    she has been since the hold began, when the transition was seen from farther) or walks away
+    faster than ``WALKING_AWAY``;
     "standing" or no label keeps it. A transition or loading label counts only within
     ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE``, with
     no walking held as long since -- a walking label, or her track's Kalman radial speed beyond
@@ -143,6 +144,7 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         self.config = config
         self.bb = _client(self, (keys.SNAPSHOT, keys.LOCKED_ID), (keys.GOAL,), config.namespace)
         self.near_held = False
+        self._closest = math.inf  # [m] the nearest she has been since the near goal was held
         self._release_since: float | None = None
         self._last_harvest = -math.inf  # [s] the last tick of a harvest label held HARVEST_EVIDENCE
         self._harvest_since: float | None = None
@@ -183,11 +185,14 @@ class FollowTarget(py_trees.behaviour.Behaviour):
         """Whether the near goal stays (see the class docstring); updates the hold's state."""
         f, act = self.config.following, snap.locked_activity
         plausible = f.near_after_harvest <= 0.0 or snap.t - self._last_harvest <= f.near_after_harvest
+        self._closest = min(self._closest, distance) if self.near_held else distance
         if act in NEAR_ACTIVITIES and plausible:
             self.near_held = True
         elif self.near_held:
-            walked_away = (distance > f.near_offset + self.config.robot_length / 2.0 + f.near_hold_radius
-                           or radial_speed > WALKING_AWAY)
+            # "Beyond the stand-off" counts from the nearest she has been since the hold began: a
+            # transition seen at the far goal is held while the robot approaches (eval seed 124200).
+            stand_off = max(f.near_offset + self.config.robot_length / 2.0, self._closest)
+            walked_away = distance > stand_off + f.near_hold_radius or radial_speed > WALKING_AWAY
             turned_back = self._release_since is not None and snap.t - self._release_since >= f.near_release_after
             self.near_held = not (walked_away or turned_back)
         return self.near_held

@@ -106,17 +106,23 @@ def test_follow_halts_when_the_target_is_lost() -> None:
 
 
 def test_follow_distance_switches_with_activity() -> None:
-    steps = [("loading", 2.0)] + [("harvest_crouch", 2.0)] * 11 + [("loading", 1.0), ("transition", 1.0), (None, 2.0)]
+    # (label, her distance [m], goal [m]): near only after harvesting; held while the robot closes
+    # in from where the transition was seen (3 m) and while she stands at the stand-off; released
+    # once she is near_hold_radius (0.8 m) beyond the nearest she has been since.
+    steps = ([("loading", 3.0, 2.0)] + [("harvest_crouch", 3.0, 2.0)] * 11
+             + [("loading", 3.0, 1.0), ("transition", 3.0, 1.0), (None, 3.0, 1.0), (None, 2.0, 1.0),
+                (None, 1.2, 1.0), (None, 1.9, 1.0), (None, 2.1, 2.0)])  # fmt: skip
     script, t0 = Script(), 0.2  # following from the third tick on (lock, follow)
-    for i, (activity, _) in enumerate(steps):
+    for i, (activity, _, _) in enumerate(steps):
         if activity is not None:
             script.activity("anna", activity, start=t0 + 0.1 * i, end=t0 + 0.1 * (i + 1))
     h = reach(Mode.FOLLOW, script)
     h.leave("ben")
-    for _, d_goal in steps:  # near only after harvesting; released once she is 3 m away
+    for k, (_, distance, d_goal) in enumerate(steps):
+        h.place("anna", distance, 0.0)
         h.tick()
         assert h.goal.kind == "follow"
-        assert h.goal.d_goal == pytest.approx(d_goal)
+        assert h.goal.d_goal == pytest.approx(d_goal), (k, distance)
 
 
 def test_return_records_where_navigation_began() -> None:
