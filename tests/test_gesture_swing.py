@@ -94,12 +94,12 @@ def test_a_gesture_names_left_right_or_no_swing_arm() -> None:
     assert "toy_bad_swing" not in GESTURES
 
 
-def _overhead_window(up: tuple[bool, bool] = (True, True), swing: float = 0.12, hide: int = Joint.LEFT_ELBOW
-                     ) -> np.ndarray:  # fmt: skip
+def _overhead_window(up: tuple[bool, bool] = (True, True), swing: float = 0.12, hide: int = Joint.LEFT_ELBOW,
+                     hz: float = 2.0, samples: int = T) -> np.ndarray:  # fmt: skip
     """A person 3.5 m ahead, both hands above the head (or down), the left one swinging sideways
-    by ``swing`` [m]; joint ``hide`` unseen (a colleague stands in front of it)."""
-    t = np.arange(T) / 10.0
-    w = np.full((1, T, 17, 4), np.nan)
+    by ``swing`` [m] at ``hz``; joint ``hide`` unseen (a colleague stands in front of it)."""
+    t = np.arange(samples) / 10.0
+    w = np.full((1, samples, 17, 4), np.nan)
     w[..., 3] = 0.0
     joints = {Joint.LEFT_SHOULDER: (3.5, 0.2, 1.45), Joint.RIGHT_SHOULDER: (3.5, -0.2, 1.45),
               Joint.LEFT_ELBOW: (3.5, 0.3, 1.7), Joint.RIGHT_ELBOW: (3.5, -0.3, 1.7)}  # fmt: skip
@@ -108,7 +108,7 @@ def _overhead_window(up: tuple[bool, bool] = (True, True), swing: float = 0.12, 
     for k, (j, y) in enumerate(((Joint.LEFT_WRIST, 0.3), (Joint.RIGHT_WRIST, -0.3))):
         z = 1.9 if up[k] else 0.9
         w[0, :, j, 0], w[0, :, j, 2], w[0, :, j, 3] = 3.5, z, 1.0
-        w[0, :, j, 1] = y + (swing * np.sin(2 * math.pi * 2.0 * t) if k == 0 else 0.0)
+        w[0, :, j, 1] = y + (swing * np.sin(2 * math.pi * hz * t) if k == 0 else 0.0)
     w[0, :, hide, 3] = 0.0
     w[0, :, hide, :3] = np.nan
     return w
@@ -127,6 +127,25 @@ def test_both_hands_up_and_waving_read_by_rule_with_an_elbow_hidden() -> None:
     assert overhead_wave(_overhead_window(hide=Joint.RIGHT_SHOULDER))[0]
     classes = ("left_hand_wave", "right_hand_wave", "both_hands_wave")
     assert overhead_class(classes) == 2 and GESTURES[classes[2]].command == "emergency_stop"
+
+
+def test_a_slow_overhead_wave_is_read_over_the_swing_checks_1_5_s() -> None:
+    """Eval seed 124084: a bystander's slow both-hands wave (there at 0.75 of the usual tempo; here
+    1 Hz) reverses once in 1 s; over the 1.5 s the recogniser passes it reverses twice. The hands
+    must still be up in the last 1 s."""
+    from models.gesture.swing import SWING_SAMPLES, overhead_wave
+
+    slow = _overhead_window(hz=1.0, samples=SWING_SAMPLES)
+    assert not overhead_wave(slow[:, -T:])[0] and overhead_wave(slow)[0]
+    dropped = _overhead_window(hz=1.0, samples=SWING_SAMPLES)
+    dropped[0, -6:, Joint.LEFT_WRIST, 2] = 0.9  # the left hand came down for the last 0.6 s
+    assert not overhead_wave(dropped)[0]
+    from agribot.recognisers.gesture import NeuralGestureRecogniser
+
+    rec = NeuralGestureRecogniser(agree=4, far=FarHysteresis())
+    frames = _overhead_window(hz=1.0, samples=40)[0]  # 4 s of it, 10 Hz
+    labels = [None if e is None else e.label for e in (rec.update(1, 0.1 * i, f) for i, f in enumerate(frames))]
+    assert set(labels[-20:]) == {"both_hands_wave"}
 
 
 def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agreement() -> None:

@@ -259,7 +259,9 @@ class NeuralGestureRecogniser:
         distance = window_distance(windows)
         overhead = np.zeros(len(due), dtype=bool)
         if self._overhead is not None and not readable.all():
-            overhead[~readable] = overhead_wave(windows[~readable])
+            longer = np.stack([self._window(track, t, SWING_SAMPLES)
+                               for (_, track, t, _), ok in zip(due, readable, strict=True) if not ok])  # fmt: skip
+            overhead[~readable] = overhead_wave(longer)  # hands up in the last 1 s, waving over 1.5 s
         swing_ok = None
         if readable.any():
             probs = self._classify.many(window_features(windows[readable]))

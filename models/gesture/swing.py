@@ -35,7 +35,7 @@ import numpy as np
 
 from agribot.core.skeleton import Joint
 from agribot.gestures import GESTURES
-from models.gesture.features import RATE_HZ
+from models.gesture.features import RATE_HZ, WINDOW_SAMPLES
 
 SWING_REVERSALS = 2  # reversals of the sideways motion a wave window must show (across, back, across)
 SWING_WINDOW_S = 1.5  # [s] the check looks at this much of the latest motion (a slow, 1 Hz wave shows 2 reversals)
@@ -192,9 +192,13 @@ def overhead_wave(windows: np.ndarray) -> np.ndarray:
     shoulder (less :data:`OVERHEAD_BELOW`) in at least :data:`OVERHEAD_SEEN` of the samples, and
     one of them reversing its sideways motion -- horizontal, across the line of sight, so no
     shoulder line is needed -- at least :data:`SWING_REVERSALS` times by :data:`OVERHEAD_SWING_M`.
-    (N, T, 17, 4) robot frame -> (N,) bool. Raising both hands is the emergency stop's own
-    movement (:attr:`agribot.gestures.GestureSpec.overhead`); nothing else of the vocabulary or
-    the library keeps both hands up and waves one sideways.
+    (N, T', 17, 4) robot frame -> (N,) bool. The hands must be up in the last
+    :data:`~models.gesture.features.WINDOW_SAMPLES` samples (the network's 1 s window); the
+    reversals are counted over all T' given, the recogniser passes :data:`SWING_SAMPLES` (1.5 s,
+    as the swing check: a slow wave at 0.75 of the usual tempo reversed once in 1 s, and a
+    bystander's emergency stop was missed, eval seed 124084). Raising both hands is the
+    emergency stop's own movement (:attr:`agribot.gestures.GestureSpec.overhead`); nothing else
+    of the vocabulary or the library keeps both hands up and waves one sideways.
     """
     w = np.asarray(windows, dtype=np.float64)
     sh = w[:, :, [Joint.LEFT_SHOULDER, Joint.RIGHT_SHOULDER]]
@@ -203,7 +207,7 @@ def overhead_wave(windows: np.ndarray) -> np.ndarray:
     wr = w[:, :, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST]]  # (N, T, 2, 4)
     wr_seen = (wr[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wr[..., :3]).all(-1)
     raised = wr_seen & (np.where(wr_seen, wr[..., 2], -np.inf) >= top[..., None] - OVERHEAD_BELOW)
-    both_up = (raised.all(axis=-1).mean(axis=1) >= OVERHEAD_SEEN)  # (N,)
+    both_up = (raised[:, -WINDOW_SAMPLES:].all(axis=-1).mean(axis=1) >= OVERHEAD_SEEN)  # (N,)
     if not both_up.any():
         return both_up
     xy = np.where(wr_seen[..., None], wr[..., :2], 0.0)
