@@ -102,9 +102,11 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "hard_gap turning rule), then their five steps beyond the limit replayed (122100, 122112, 122130, "
             "122134, 122190) and the coasting ceiling's tick count and the docking shift checked on them, with tune "
             "seeds 0-59 (a linear docking slope and a flat creep tried and dropped); eval seeds 123000-123209 were "
-            "reported on (the previous stop's code); eval seeds 124000-124209 were reported on (this code: the "
-            "locked track's clothing gate, from fuzz seed 5891 and checked on tune seeds 0-59, and the faster "
-            "gesture features); eval seeds from 125000 were never used")  # fmt: skip
+            "reported on (the previous stop's code); eval seeds 124000-124209 were reported on (the locked track's "
+            "clothing gate, from fuzz seed 5891 and checked on tune seeds 0-59, and the faster gesture features), "
+            "then 124012, 124084, 124194 and 124200 looked into (the near goal held from the far goal and the "
+            "overhead-wave rule's 1.5 s followed, checked on tune seeds 0-59); eval seeds 125000-125209 were "
+            "reported on (this code); eval seeds from 126000 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
