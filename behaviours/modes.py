@@ -128,9 +128,10 @@ class FollowTarget(py_trees.behaviour.Behaviour):
     camera sees only part of her (hands and legs leave the image), so the recogniser's word
     there is weak evidence. It is released when a harvest or walking label holds for
     ``following.near_release_after`` seconds (she turned back to the crop, or walks on), or when
-    she is more than ``following.near_hold_radius`` beyond the near stand-off (or beyond the nearest
-    she has been since the hold began, when the transition was seen from farther) or walks away
-    faster than ``WALKING_AWAY``;
+    she is more than ``following.near_hold_radius`` beyond the near stand-off and read harvesting or
+    walking there, or that far beyond the nearest she has been since the hold began (a transition
+    seen from the far goal is held while the robot approaches), or walks away faster than
+    ``WALKING_AWAY``;
     "standing" or no label keeps it. A transition or loading label counts only within
     ``following.near_after_harvest`` seconds of a harvest label held ``HARVEST_EVIDENCE``, with
     no walking held as long since -- a walking label, or her track's Kalman radial speed beyond
@@ -190,9 +191,14 @@ class FollowTarget(py_trees.behaviour.Behaviour):
             self.near_held = True
         elif self.near_held:
             # "Beyond the stand-off" counts from the nearest she has been since the hold began: a
-            # transition seen at the far goal is held while the robot approaches (eval seed 124200).
-            stand_off = max(f.near_offset + self.config.robot_length / 2.0, self._closest)
-            walked_away = distance > stand_off + f.near_hold_radius or radial_speed > WALKING_AWAY
+            # transition seen at the far goal is held while the robot approaches and she is read
+            # standing (eval seed 124200: a loading misread as standing) -- but not once a harvest or
+            # walking label comes there, where the whole of her is in view (eval seed 125076: a
+            # misread transition pulled the robot in, then it backed off as she turned to load).
+            near_stand_off = f.near_offset + self.config.robot_length / 2.0
+            beyond = distance > near_stand_off + f.near_hold_radius
+            walked_away = (distance > max(near_stand_off, self._closest) + f.near_hold_radius
+                           or (beyond and self._release_since is not None) or radial_speed > WALKING_AWAY)
             turned_back = self._release_since is not None and snap.t - self._release_since >= f.near_release_after
             self.near_held = not (walked_away or turned_back)
         return self.near_held

@@ -125,6 +125,21 @@ def test_follow_distance_switches_with_activity() -> None:
         assert h.goal.d_goal == pytest.approx(d_goal), (k, distance)
 
 
+def test_a_harvest_label_at_the_far_goal_releases_a_hold_at_once() -> None:
+    # A transition misread at the far goal (3 m): held while she is read standing, but a harvest
+    # label there -- her whole body in view -- releases it on its first tick (eval seed 125076).
+    steps = ([("harvest_crouch", 2.0)] * 11 + [("transition", 1.0), ("standing", 1.0), ("harvest_crouch", 2.0)])
+    script, t0 = Script(), 0.2
+    for i, (activity, _) in enumerate(steps):
+        script.activity("anna", activity, start=t0 + 0.1 * i, end=t0 + 0.1 * (i + 1))
+    h = reach(Mode.FOLLOW, script)
+    h.leave("ben")
+    h.place("anna", 3.0, 0.0)
+    for k, (_, d_goal) in enumerate(steps):
+        h.tick()
+        assert h.goal.d_goal == pytest.approx(d_goal), k
+
+
 def test_return_records_where_navigation_began() -> None:
     h = reach(Mode.LOCKED)
     h.command("anna", "return")
