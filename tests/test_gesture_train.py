@@ -67,3 +67,27 @@ def test_the_card_command_drops_only_the_flags_that_do_not_change_the_weights() 
     argv = ["--hard-negatives", "500", "--out", "/tmp/x.pt", "--no-eval", "--seed", "3", "--out=/y.pt", "--quiet"]
     assert reproducing_command(argv) == "agribot train gesture --hard-negatives 500 --seed 3"
     assert reproducing_command([]) == "agribot train gesture"
+
+
+def test_the_card_says_which_windows_the_weights_were_trained_on(tmp_path: Path) -> None:
+    # The shipped weights were trained on windows with both elbows seen (TrainConfig.hidden_arm_windows
+    # off); a run with it on was trained on hidden-arm windows too. The card's coverage line follows.
+    import copy
+    import json
+
+    from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+    from models.gesture.train import write_card
+
+    model = load_model(DEFAULT_WEIGHTS)
+    card = (Path(DEFAULT_WEIGHTS).parent / "gesture.md").read_text()
+    block = card[card.index("```\n{") + 4:]
+    metrics = json.loads(block[:block.index("```")])
+    lines = {}
+    for flag in (False, True):
+        meta = copy.deepcopy(model.meta)
+        meta.setdefault("config", {})["hidden_arm_windows"] = flag
+        write_card(tmp_path / f"{flag}.md", meta, model.classes, metrics)
+        text = (tmp_path / f"{flag}.md").read_text()
+        lines[flag] = next(ln for ln in text.splitlines() if ln.startswith("- Coverage"))
+    assert "trained on windows with both shoulders and elbows seen" in lines[False]
+    assert "the other seen or hidden low" in lines[True] and "elbows seen (" not in lines[True]

@@ -512,9 +512,12 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
            if meta.get("real_windows") else "; no real recording was used")
         + f": {meta['windows']} windows ({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
         "Validation: 25 % of the subjects.",
-        "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: a window needs "
-        "both shoulders and one elbow seen, the other seen or hidden low behind foliage, wrists may be "
-        "missing; missing joints are flagged per sample), camera "
+        "- Coverage: half the clips 1.2-4.5 m from the robot (hands leave the image: "
+        + ("these weights were trained on windows with both shoulders and one elbow seen, the other seen or "
+           "hidden low behind foliage" if cfg.get("hidden_arm_windows") else
+           "these weights were trained on windows with both shoulders and elbows seen (the recogniser also "
+           "reads a window whose one arm hangs hidden low behind foliage)")
+        + ", wrists may be missing and are flagged per sample), camera "
         "pitch 0-28°, height 1.0-1.8 m, a third through a wide-angle lens (fx 380-615 px), facing "
         "±70°. Hard negatives in `standing`: hand to the face or head (scratching), reaching "
         "forward to a crate, turning on the spot, carrying, harvesting and loading; the released "
