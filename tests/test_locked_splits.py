@@ -10,7 +10,7 @@ import pytest
 from agribot.core.contracts import Decision
 from agribot.core.vocabulary import Mode
 from agribot.mission import parse_mission
-from agribot.perception.tracking import REJOIN_YOUNG
+from agribot.perception.tracking import REJOIN_BLIND, REJOIN_YOUNG
 from agribot.report.recorder import Recorder
 from agribot.sim.simulator import Simulator
 
@@ -34,15 +34,17 @@ class FakeTracker:
         return list(self.tracks.values())
 
 
-def _track(tid: int, born: float, seen: float) -> SimpleNamespace:
-    return SimpleNamespace(id=tid, born=born, last_seen=seen, last_person=0)
+def _track(tid: int, born: float, seen: float, first_look: float | None) -> SimpleNamespace:
+    return SimpleNamespace(id=tid, born=born, last_seen=seen, last_person=0, first_look=first_look)
 
 
-def _run(merge_at: float | None, until: float) -> Recorder:
+def _run(merge_at: float | None, until: float, blind: bool = False) -> Recorder:
+    """She is seen on a new track 2 from t = 1 s (her clothes from the start, or never with
+    ``blind``) until the tracker merges it into her track 1 at ``merge_at``, or ``until``."""
     mission = parse_mission(ONE)
     rec = Recorder(mission, Simulator(mission))
     tracker = FakeTracker()
-    tracker.tracks[1] = _track(1, 0.0, 0.0)
+    tracker.tracks[1] = _track(1, 0.0, 0.0, 0.0)
     lock = Decision(0.0, 1, "lock", "left_hand_wave", True, "", Mode.IDLE, Mode.LOCKED)
     rec.count_locked_splits(0.0, tracker, 1, [lock])
     born = 1.0
@@ -55,7 +57,8 @@ def _run(merge_at: float | None, until: float) -> Recorder:
                 tracker.rejoined = [(1, 2)]
             tracker.tracks[1].last_seen = t
         else:
-            tracker.tracks.setdefault(2, _track(2, born, t)).last_seen = t  # she is seen on track 2 only
+            young = _track(2, born, t, None if blind else born)
+            tracker.tracks.setdefault(2, young).last_seen = t  # she is seen on track 2 only
         rec.count_locked_splits(t, tracker, 1, [])
     rec.finish()
     return rec
@@ -70,4 +73,14 @@ def test_a_young_track_merged_back_into_hers_is_healed_not_a_split() -> None:
 def test_her_detections_staying_on_another_track_are_a_split(until: float) -> None:
     """Past the tracker's merge window, or still apart when the run ends."""
     rec = _run(merge_at=None, until=until)
+    assert rec.locked_splits == 1 and rec.locked_splits_healed == 0
+
+
+def test_a_track_whose_clothes_were_never_seen_stays_pending_until_merged() -> None:
+    """Eval seed 126207: back from navigation she stands hidden to the chest behind a row, her head
+    alone seen -- no clothing descriptor. Her new track may still be merged once her clothes show
+    (``rejoin_eligible``), so it is pending, not a split, for up to ``REJOIN_BLIND``."""
+    rec = _run(merge_at=1.0 + 4 * REJOIN_YOUNG, until=1.0 + 5 * REJOIN_YOUNG, blind=True)
+    assert rec.locked_splits == 0 and rec.locked_splits_healed == 1
+    rec = _run(merge_at=None, until=1.0 + REJOIN_BLIND + 1.0, blind=True)
     assert rec.locked_splits == 1 and rec.locked_splits_healed == 0

@@ -168,6 +168,29 @@ def test_the_locked_worker_comes_back_on_her_own_track_after_a_long_absence() ->
             assert tr.tracks[1].position[0] == pytest.approx(18.0, abs=0.5)
 
 
+def test_her_track_hidden_to_the_chest_rejoins_the_locked_track_once_her_clothes_show() -> None:
+    """Eval seed 126207: back from navigation she stands behind a row, 15 m from where the robot
+    last saw her; for 8 s only her head shows (no clothing descriptor), so a new track starts. When
+    she steps clear her clothes match the kept track's and the two are merged: no split. Someone
+    in other clothes doing the same keeps a track of their own."""
+    for look, same in ((RED, True), (GREEN, False)):
+        tr = PersonTracker(TrackerConfig(), 0.1)
+        t = 0.0
+        for _ in range(20):
+            tr.update(t, [_looking((3.0, 0.0), 0, RED)], lambda xy: True, keep=(1,))
+            t = round(t + 0.1, 6)
+        for _ in range(150):  # 15 s unseen, the last 10 s with her old spot in view
+            tr.update(t, [], lambda xy, t=t: t > 7.0, keep=(1,))
+            t = round(t + 0.1, 6)
+        for k in range(90):
+            tr.update(t, [_looking((18.0, 0.5), 0, UNSEEN if k < 80 else look)], lambda xy: True, keep=(1,))
+            t = round(t + 0.1, 6)
+        assert (list(tr.tracks) == [1]) is same, (look, list(tr.tracks))
+        if same:
+            assert tr.tracks[1].position[0] == pytest.approx(18.0, abs=0.5)
+            assert tr.tracks[1].person_votes == {0: 110}
+
+
 def test_a_stranger_never_joins_the_locked_track() -> None:
     """Someone in other clothes walking up where the locked worker was does not take her kept
     track (appearance gate) and is never merged into it."""

@@ -79,6 +79,18 @@ class TrackerConfig:
 DEPTH_SHARE = 0.5  # the following point averages several joints' depths: its noise relative to one joint's
 REJOIN_YOUNG = 2.0  # [s] a track this young may be merged into the kept (locked) track it is
 REJOIN_LOOKS = 3  # descriptors the young track needs before its appearance decides that
+REJOIN_BLIND = 30.0  # [s] a track whose clothes were never seen stays mergeable this long (hidden
+#   to the chest behind a row, her head alone gives no descriptor; eval seed 126207)
+
+
+def rejoin_eligible(track: Track, t: float) -> bool:
+    """Whether ``track`` may still be merged into a kept (locked) track at ``t`` [s]: born within
+    ``REJOIN_YOUNG``, or born within ``REJOIN_BLIND`` and its clothes first seen within
+    ``REJOIN_YOUNG`` (or not yet). Its appearance, once known, decides; until then it is pending
+    (:meth:`PersonTracker._rejoin_kept`, and the split count of :mod:`agribot.report.recorder`)."""
+    if t - track.born <= REJOIN_YOUNG:
+        return True
+    return t - track.born <= REJOIN_BLIND and (track.first_look is None or t - track.first_look <= REJOIN_YOUNG)
 
 
 @dataclass(frozen=True)
@@ -117,6 +129,7 @@ class Track:
     appearance: np.ndarray | None = None  # the latest matched observation's descriptor (6,)
     signature: np.ndarray | None = None  # running mean of its descriptors (6,), NaN for parts never seen
     looks: int = 0  # detections with a descriptor folded into ``signature``
+    first_look: float | None = None  # [s] when the first descriptor was folded in
     seen_with: frozenset[int] = frozenset()  # tracks detected on the same tick as this one (other people)
     seen_at: np.ndarray | None = None  # world (x, y) [m] of the smoothed position at the latest detection
 
@@ -236,7 +249,7 @@ class PersonTracker:
             seen.add(tid)
             self.tracks[tid].seen_at = self.tracks[tid].position
             self.tracks[tid].appearance = ob.appearance
-            self._remember_look(self.tracks[tid], ob.appearance)
+            self._remember_look(self.tracks[tid], ob.appearance, t)
             self.tracks[tid].person_votes[ob.person] += 1
             self.tracks[tid].last_person = ob.person
         if self.fuser_factory is not None and pose is not None:
@@ -325,7 +338,8 @@ class PersonTracker:
     def _rejoin_kept(self, t: float) -> list[int]:
         """Young tracks that are the kept (locked) worker herself, merged back into her track.
 
-        A young track (born within ``REJOIN_YOUNG`` s) is her when it has ``REJOIN_LOOKS``
+        A young track (:func:`rejoin_eligible`: born within ``REJOIN_YOUNG`` s, or its clothes first
+        seen within that) is her when it has ``REJOIN_LOOKS``
         descriptors whose running mean matches the kept track's within ``appearance_gate``, it
         was never detected on the same tick as the kept track (one person, one detection), and it
         lies where she could be: within the stale gate of the kept track (she walked on while
@@ -341,7 +355,7 @@ class PersonTracker:
                 continue
             gate = max(min(cfg.gate + cfg.gate_growth * (t - kept.last_seen), cfg.gate_max), cfg.second_gate)
             for yid, young in list(self.tracks.items()):
-                if (yid == kid or young.born < t - REJOIN_YOUNG or young.looks < REJOIN_LOOKS
+                if (yid == kid or not rejoin_eligible(young, t) or young.looks < REJOIN_LOOKS
                         or young.signature is None or kid in young.seen_with):
                     continue
                 d = appearance_distance(kept.signature, young.signature)
@@ -359,10 +373,12 @@ class PersonTracker:
                 break
         return merged
 
-    def _remember_look(self, tr: Track, descriptor: np.ndarray | None) -> None:
-        """Fold a detection's descriptor (6,) into the track's running mean (per part seen)."""
+    def _remember_look(self, tr: Track, descriptor: np.ndarray | None, t: float) -> None:
+        """Fold a detection's descriptor (6,) at ``t`` [s] into the track's running mean (per part seen)."""
         if descriptor is None or not np.isfinite(descriptor).any():
             return
+        if tr.first_look is None:
+            tr.first_look = t
         tr.looks += 1
         d = np.asarray(descriptor, dtype=float)
         if tr.signature is None:

@@ -24,7 +24,7 @@ from agribot.core.contracts import Decision, Goal, Snapshot
 from agribot.core.skeleton import ARM_JOINTS
 from agribot.core.vocabulary import Mode, command_spec, is_command, mode_spec
 from agribot.mission import Mission
-from agribot.perception.tracking import REJOIN_YOUNG, PersonTracker
+from agribot.perception.tracking import PersonTracker, rejoin_eligible
 from agribot.sim.simulator import Simulator
 
 
@@ -214,11 +214,12 @@ class Recorder:
         seconds after her lock was lost, she (truth) is detected ``SPLIT_HITS`` times on a confirmed
         track that is not the locked one (she moved to a new track, or came back as a stranger).
 
-        Such a track still young enough for the tracker to merge back into the kept (locked) one
-        (:data:`agribot.perception.tracking.REJOIN_YOUNG`) is pending: merged into hers
-        (``tracker.rejoined``) it is ``locked_splits_healed`` -- her first detections after a long
-        absence, at the image's edge, carried no clothing descriptor, and the lock never left her
-        track --; still apart when it is older, or gone unmerged, it is a split."""
+        Such a track the tracker may still merge back into the kept (locked) one
+        (:func:`agribot.perception.tracking.rejoin_eligible`: young, or its clothes not yet seen for
+        long) is pending: merged into hers (``tracker.rejoined``) it is ``locked_splits_healed`` -- her
+        first detections after a long absence, at the image's edge or hidden to the chest behind a
+        row, carried no clothing descriptor, and the lock never left her track --; still apart when
+        no longer eligible, or gone unmerged, it is a split."""
         self._settle_pending_splits(t, tracker)
         if any(d.command == "lock" and d.accepted for d in decisions) and locked in tracker.tracks:
             self._split_person = tracker.tracks[locked].last_person
@@ -237,7 +238,7 @@ class Recorder:
                 if self._split_hits[tr.id] < SPLIT_HITS:
                     continue  # a ghost track of a few noisy detections is not her moving over
                 self._split_tracks.add(tr.id)
-                if locked is not None and locked in tracker.tracks and t - tr.born <= REJOIN_YOUNG:
+                if locked is not None and locked in tracker.tracks and rejoin_eligible(tr, t):
                     self._split_pending[tr.id] = t  # the tracker may still merge it into hers
                     continue
                 self._count_split(t, tr.id)
@@ -248,8 +249,8 @@ class Recorder:
                             "worker": self.mission.workers[self._split_person].id})  # fmt: skip
 
     def _settle_pending_splits(self, t: float, tracker: PersonTracker) -> None:
-        """Pending splits merged into the locked track since last tick are healed; those older
-        than ``REJOIN_YOUNG`` or gone unmerged are splits (still pending at the end: :meth:`finish`)."""
+        """Pending splits merged into the locked track since last tick are healed; those no longer
+        ``rejoin_eligible`` or gone unmerged are splits (still pending at the end: :meth:`finish`)."""
         if not self._split_pending:
             return
         merged = {yid for _, yid in tracker.rejoined}
@@ -258,7 +259,7 @@ class Recorder:
             if yid in merged:
                 self.locked_splits_healed += 1
                 self.events.append({"t": t, "type": "locked_split_healed", "track": yid})
-            elif young is None or t - young.born > REJOIN_YOUNG:
+            elif young is None or not rejoin_eligible(young, t):
                 self._count_split(since, yid)
             else:
                 continue
