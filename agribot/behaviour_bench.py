@@ -108,8 +108,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "overhead-wave rule's 1.5 s followed, checked on tune seeds 0-59); eval seeds 125000-125209 were "
             "reported on (that code), then its 6 missions with ticks moving away from a loading worker replayed "
             "with the code before the held near goal (125076 and 125196 came from it: a harvest label at the far "
-            "goal now releases the hold); eval seeds 126000-126209 were reported on (this code); eval seeds from "
-            "127000 were never used")  # fmt: skip
+            "goal now releases the hold); eval seeds 126000-126209 were reported on (that code), then 126207 looked "
+            "into (the tracker's REJOIN_BLIND followed, checked on tune seeds 0-59); eval seeds 127000-129199 were "
+            "reported on (this code); eval seeds from 129200 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
