@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agribot.perception.identity import IdentityGuard, appearance_distance, chromaticity, crop_appearance
+from agribot.perception.identity import (
+    IdentityGuard,
+    appearance_distance,
+    chromaticity,
+    crop_appearance,
+    part_polygons,
+)
 from agribot.sim.simulator import APPEARANCE_SIGMA
 
 ANA = np.concatenate([chromaticity(np.array([0.8, 0.2, 0.2])), chromaticity(np.array([0.2, 0.2, 0.6]))])
@@ -90,6 +96,30 @@ def test_crop_appearance_reads_the_torso_and_thigh_colours() -> None:
     assert crop_appearance(img, kp)[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
     kp[[13, 14], 2] = 0.1  # no knee seen: no leg colour
     assert np.isnan(crop_appearance(img, kp)[3:]).all()
+
+
+def test_with_the_hips_hidden_the_chest_band_or_the_sleeve_gives_the_shirt_colour() -> None:
+    img = np.zeros((200, 200, 3), np.uint8)
+    img[40:100, 60:140] = (40, 40, 200)  # BGR: a red shirt
+    img[100:200] = (40, 160, 40)  # a green crop row hides her from the hips down
+    kp = np.zeros((17, 3))
+    kp[[5, 6, 7, 8], :2] = [[135, 45], [65, 45], [130, 80], [70, 80]]  # shoulders, elbows hanging 35 px lower
+    kp[[5, 6, 7, 8], 2] = 0.9
+    top, bottom = part_polygons(kp)
+    assert bottom is None and top is not None
+    assert top[:, 1].max() == pytest.approx(45 + 0.5 * 70)  # half a shoulder width deep, above the elbows
+    desc = crop_appearance(img, kp)
+    assert desc[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
+    assert np.isnan(desc[3:]).all()
+    kp[6, 2] = 0.1  # side-on, her right shoulder hidden: the strip along her left upper arm
+    top, _ = part_polygons(kp)
+    assert top is not None and top[:, 0].min() > 120
+    assert crop_appearance(img, kp)[:3] == pytest.approx(chromaticity(np.array([200, 40, 40])), abs=0.03)
+    kp[7, :2] = [165, 50]  # that arm held out sideways: no top
+    assert np.isnan(crop_appearance(img, kp)).all()
+    kp[6, 2] = 0.9
+    kp[[7, 8], 1] = 20.0  # both shoulders seen, both elbows above them (arms up): no top
+    assert np.isnan(crop_appearance(img, kp)).all()
 
 
 def _swap_run(swap_at: float | None, appearance_cost: float = 0.0) -> list:  # type: ignore[type-arg]

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 DESCRIPTOR = 6  # top (r, g, b) and bottom (r, g, b) chromaticity
+CHEST_BAND = 0.5  # deepest chest band under the shoulders, in shoulder widths (about 0.2 m)
+HANGING = 0.7  # an elbow hangs when it is this share of the upper arm's image length below its shoulder
 
 
 def chromaticity(rgb: np.ndarray) -> np.ndarray:
@@ -47,13 +49,10 @@ def appearance_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def crop_appearance(image_bgr: np.ndarray, keypoints: np.ndarray, min_conf: float = 0.5) -> np.ndarray:
-    """The descriptor (6,) of one detection in a BGR image (H, W, 3): mean colour inside the torso
-    (COCO-17 shoulders 5, 6 over hips 11, 12 of ``keypoints`` (17, 3) u, v [px], conf) and the
-    thighs (hips 11, 12 over knees 13, 14); with one side of the body out of the image, a strip
-    along the side that is seen (shoulder to hip, hip to knee). NaN for a part not seen."""
+    """The descriptor (6,) of one detection in a BGR image (H, W, 3): mean colour inside the polygons
+    of :func:`part_polygons` (top, bottom). NaN for a part not seen."""
     out = np.full(DESCRIPTOR, np.nan)
-    for k, (left, right) in enumerate((((5, 11), (6, 12)), ((11, 13), (12, 14)))):
-        poly = _part_polygon(keypoints, left, right, min_conf)
+    for k, poly in enumerate(part_polygons(keypoints, min_conf)):
         if poly is None:
             continue
         colour = _mean_inside(image_bgr, poly)
@@ -62,22 +61,71 @@ def crop_appearance(image_bgr: np.ndarray, keypoints: np.ndarray, min_conf: floa
     return out
 
 
+def part_polygons(kp: np.ndarray, min_conf: float = 0.5) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Pixel polygons (N, 2) of the clothing parts of one detection ``kp`` (17, 3) u, v [px], conf
+    (COCO-17), None for a part not seen. The simulator's descriptor uses the same rule.
+
+    * top: the torso, shoulders 5, 6 over hips 11, 12; with one side of the body out of the image,
+      a strip along the side that is seen (shoulder to hip); with the hips hidden (a crop row in
+      front of her), the chest band of :func:`_chest_band`;
+    * bottom: the thighs, hips 11, 12 over knees 13, 14 (or the strip along one side)."""
+    top = _part_polygon(kp, (5, 11), (6, 12), min_conf)
+    if top is None:
+        top = _chest_band(kp, min_conf)
+    return top, _part_polygon(kp, (11, 13), (12, 14), min_conf)
+
+
+def _ok(kp: np.ndarray, j: int, min_conf: float) -> bool:
+    return bool(np.isfinite(kp[j, :2]).all() and kp[j, 2] >= min_conf)
+
+
+def _chest_band(kp: np.ndarray, min_conf: float) -> np.ndarray | None:
+    """The top when the hips are hidden (a crop row in front of her) but an elbow hangs below its
+    seen shoulder, so the shirt above the elbow is above whatever hides the hips:
+
+    * both shoulders (5, 6) seen: a band under the shoulder line down to the higher hanging elbow
+      (7, 8), at most ``CHEST_BAND`` of the shoulder width deep;
+    * one shoulder seen (she stands side-on): a strip a quarter of its length wide along the upper
+      arm, shoulder to elbow, i.e. the sleeve (a worker in short sleeves reads as another top here).
+
+    An elbow hangs when it is lower than its shoulder by at least ``HANGING`` of the upper arm's
+    length in the image; None without one (arms up or forward) or without a seen shoulder."""
+    hanging = {}
+    for sh, el in ((5, 7), (6, 8)):
+        if _ok(kp, sh, min_conf) and _ok(kp, el, min_conf):
+            arm = kp[el, :2] - kp[sh, :2]
+            length = float(np.hypot(*arm))
+            if length > 0.0 and arm[1] >= HANGING * length:
+                hanging[sh] = float(arm[1])
+    if not hanging:
+        return None
+    if _ok(kp, 5, min_conf) and _ok(kp, 6, min_conf):
+        left, right = kp[5, :2], kp[6, :2]
+        width = float(np.linalg.norm(left - right))
+        if width > 0.0:
+            down = np.array([0.0, min(min(hanging.values()), CHEST_BAND * width)])
+            return np.stack([left, right, right + down, left + down])
+    sh = next(iter(hanging))
+    return _strip(kp[sh, :2], kp[sh + 2, :2])
+
+
+def _strip(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The quad (4, 2) [px] a quarter of |b - a| wide along the segment a -> b."""
+    along = b - a
+    half = 0.125 * np.array([-along[1], along[0]])
+    return np.stack([a - half, a + half, b + half, b - half])
+
+
 def _part_polygon(kp: np.ndarray, left: tuple[int, int], right: tuple[int, int],
                   min_conf: float) -> np.ndarray | None:  # fmt: skip
     """Pixel polygon (N, 2) of a body part bounded by two (upper, lower) joint pairs: the quad
     when both sides are seen, else a strip a quarter of its length wide along the seen side."""
-    def ok(j: int) -> bool:
-        return bool(np.isfinite(kp[j, :2]).all() and kp[j, 2] >= min_conf)
-
-    if all(ok(j) for j in (*left, *right)):
+    if all(_ok(kp, j, min_conf) for j in (*left, *right)):
         return kp[[left[0], right[0], right[1], left[1]], :2]
-    side = left if ok(left[0]) and ok(left[1]) else right if ok(right[0]) and ok(right[1]) else None
-    if side is None:
+    seen = [pair for pair in (left, right) if _ok(kp, pair[0], min_conf) and _ok(kp, pair[1], min_conf)]
+    if not seen:
         return None
-    a, b = kp[side[0], :2], kp[side[1], :2]
-    along = b - a
-    half = 0.125 * np.array([-along[1], along[0]])
-    return np.stack([a - half, a + half, b + half, b - half])
+    return _strip(kp[seen[0][0], :2], kp[seen[0][1], :2])
 
 
 def _mean_inside(image: np.ndarray, poly: np.ndarray) -> np.ndarray | None:

@@ -16,7 +16,7 @@ from agribot.core.geodesy import LocalFrame
 from agribot.core.world import Box, Occluders, boxes_from_world, boxes_in_robot_frame
 from agribot.mission import Mission
 from agribot.navigation.gnss import gnss_model
-from agribot.perception.identity import chromaticity
+from agribot.perception.identity import chromaticity, part_polygons
 from agribot.sim.camera import Detection, RGBDCamera
 from agribot.sim.gnss import GnssReceiver
 from agribot.sim.robot import RobotState, SimRobot
@@ -117,10 +117,10 @@ class Simulator:
 
     def _appearance(self, d: Detection) -> np.ndarray:
         """The clothing descriptor (6,) a detection's image would give: chromaticity of the worker's
-        top (a shoulder and the hip below it seen) and bottom (a hip and its knee seen), with per-frame noise
-        of ``APPEARANCE_SIGMA`` (lighting, folds, the crop's edges)."""
-        seen = d.keypoints[:, 2] >= 0.5
-        parts = ((seen[5] and seen[11]) or (seen[6] and seen[12]), (seen[11] and seen[13]) or (seen[12] and seen[14]))
+        top and bottom where :func:`part_polygons` finds them in her keypoints (the rule a recording's
+        :func:`crop_appearance` uses), with per-frame noise of ``APPEARANCE_SIGMA`` (lighting, folds,
+        the crop's edges)."""
+        parts = [poly is not None for poly in part_polygons(d.keypoints)]
         noise = self.rng_appearance.normal(0.0, APPEARANCE_SIGMA, (2, 3))
         out = chromaticity(self.clothing[d.person]) + noise
         out[~np.asarray(parts)] = np.nan
