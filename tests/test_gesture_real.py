@@ -113,8 +113,8 @@ def test_calibration_streams_real_training_subjects_only() -> None:
     model = load_model(DEFAULT_WEIGHTS)
     clf = model.streaming()
     with pytest.raises(ValueError, match="training subjects"):
-        real_sequences(clf, len(model.classes), model.classes, subjects=(7,))
-    seqs = real_sequences(clf, len(model.classes), model.classes, subjects=(1,))
+        real_sequences(clf, model.classes, subjects=(7,))
+    seqs = real_sequences(clf, model.classes, subjects=(1,))
     labels = [s.label for s in seqs]
     assert labels.count("right_hand_wave") == 4 and labels.count(None) == len(seqs) - 4 > 80
     assert all(s.probs.shape[1] == len(model.classes) for s in seqs)

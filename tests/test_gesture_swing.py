@@ -161,6 +161,23 @@ def test_the_recogniser_reports_the_stop_from_such_windows_after_the_usual_agree
     assert all(rec.update(1, 0.1 * i, f) is None for i, f in enumerate(still))  # unreadable, and no rule
 
 
+def test_the_calibration_replays_such_windows_as_the_recogniser_reads_them() -> None:
+    """The streaming calibration scores the commands the recogniser would fire: an overhead wave
+    with an elbow hidden fires the emergency stop there too (it once gave such windows no label)."""
+    from agribot.mission import CommandGate
+    from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+    from models.gesture.calibrate import _windows, replay
+    from models.gesture.lstm import load_model
+
+    model = load_model(DEFAULT_WEIGHTS)
+    far = FarHysteresis.from_meta(model.meta)
+    wave = _windows(model.streaming(), model.classes, np.concatenate([_overhead_window()[0]] * 4), None)
+    assert wave.overhead is not None and wave.overhead.sum() >= 20
+    assert [g for _, g in replay(wave, model.classes, far, CommandGate())] == ["both_hands_wave"]
+    still = _windows(model.streaming(), model.classes, np.concatenate([_overhead_window(swing=0.0)[0]] * 4), None)
+    assert not still.overhead.any() and replay(still, model.classes, far, CommandGate()) == []
+
+
 def _hand_out_of_view(elbow_swing: float, elbow_seen: bool = True) -> np.ndarray:
     """A person 3 m ahead facing the robot, her right hand raised above the image (wrist
     unseen); her right elbow at shoulder height swinging sideways by +-``elbow_swing`` [m] at

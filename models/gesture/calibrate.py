@@ -17,7 +17,9 @@ and a farther tier (``very_far_m`` [m], ``very_far_agree`` windows) from a grid:
    the real data folder is present, every UTD-MHAD clip of the *training* subjects s1-s5 as
    the real-data eval streams it (:func:`real_sequences`: waves as detection clips, every
    other action as non-command motion);
-3. every window's class probabilities and distance are computed once, then each grid point
+3. every window's class probabilities and distance are computed once (a window the network
+   cannot read but :func:`models.gesture.swing.overhead_wave` can is a vote for the overhead
+   class, as at run time), then each grid point
    is replayed through the recogniser's own :class:`LabelHysteresis` and the runtime's
    :class:`agribot.commands.CommandGateFilter` (mission defaults);
 4. stage 1: the chosen (``far_m``, ``far_agree``, margin) has the fewest false commands per 10
@@ -67,7 +69,16 @@ from agribot.recognisers.base import Estimate
 from agribot.recognisers.gesture import AGREE, FarHysteresis, LabelHysteresis, idle_indices, window_distance
 from models.gesture.features import RATE_HZ, WINDOW_SAMPLES, arms_readable, window_features
 from models.gesture.lstm import GestureModel, StreamingClassifier
-from models.gesture.swing import SWING_SAMPLES, allowed, joint_counts, swing_arms, swing_counts, with_elbows
+from models.gesture.swing import (
+    SWING_SAMPLES,
+    allowed,
+    joint_counts,
+    overhead_class,
+    overhead_wave,
+    swing_arms,
+    swing_counts,
+    with_elbows,
+)
 from models.gesture.synth import (
     ATTEMPT_HOLD_S,
     OBEY_WITHIN_S,
@@ -97,7 +108,8 @@ ELBOW_GRID = (0.0, 0.1, 0.15, 0.2, 0.25, 0.3)  # the swing check's elbow thresho
 
 @dataclass(frozen=True)
 class Recorded:
-    """Per-window probabilities (W, C) (NaN rows: unreadable) and distances (W,) [m] of one
+    """Per-window probabilities (W, C) (NaN rows: unreadable; one-hot on the overhead class where
+    the recogniser's rule reads an unreadable window, ``overhead``) and distances (W,) [m] of one
     person's 10 Hz stream; ``label``: the gesture performed (None for an idle stream), and for
     a gesture the time [s] from the stream's start its movement begins (``onset``)."""
 
@@ -112,16 +124,20 @@ class Recorded:
     #: per elbow threshold of :data:`ELBOW_GRID`, the (W, 2) elbow reversal counts of each window
     #: (:func:`models.gesture.swing.joint_counts`), read where a wrist cannot be checked
     elbows: dict[float, np.ndarray] = field(default_factory=dict)
+    #: (W,) the unreadable windows that :func:`models.gesture.swing.overhead_wave` reads as the
+    #: overhead class (both hands up and waving), as the recogniser does at run time
+    overhead: np.ndarray | None = None
 
 
-def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label: str | None,
+def _windows(clf: StreamingClassifier, classes: Sequence[str], frames: np.ndarray, label: str | None,
              onset: float = 0.0, hidden_low: bool = False) -> Recorded:  # fmt: skip
     """Every 10 Hz window of ``frames`` (T, 17, 4) through the streaming classifier
-    (readable by :func:`~models.gesture.features.arms_readable` with ``hidden_low``)."""
+    (readable by :func:`~models.gesture.features.arms_readable` with ``hidden_low``); an
+    unreadable one through the overhead-wave rule, as :class:`NeuralGestureRecogniser` does."""
     T = WINDOW_SAMPLES
     w = np.stack([frames[i:i + T] for i in range(len(frames) - T + 1)])
     ok = arms_readable(w, hidden_low)
-    p = np.full((len(w), n_classes), np.nan)
+    p = np.full((len(w), len(classes)), np.nan)
     if ok.any():
         p[ok] = clf.many(window_features(w[ok]))
     # the swing check's longer windows, ending where each network window ends (unseen before the start)
@@ -131,7 +147,12 @@ def _windows(clf: StreamingClassifier, n_classes: int, frames: np.ndarray, label
     longer = np.stack([history[i:i + SWING_SAMPLES] for i in range(len(w))])
     swings = {a: swing_counts(longer, a) for a in SWING_GRID if a > 0.0}
     elbows = {e: joint_counts(longer, e, elbow=True) for e in ELBOW_GRID if e > 0.0}
-    return Recorded(p, window_distance(w), label, onset, swings, elbows=elbows)
+    up = np.zeros(len(w), dtype=bool)
+    top = overhead_class(classes)
+    if top is not None and not ok.all():
+        up[~ok] = overhead_wave(longer[~ok])
+        p[up] = np.eye(len(classes))[top]  # the recogniser's _overhead_probs
+    return Recorded(p, window_distance(w), label, onset, swings, elbows=elbows, overhead=up)
 
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
@@ -140,14 +161,14 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
     """The calibration streams and clips (training subjects only, synthetic and real), classified once."""
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
-    clf, n_classes = model.streaming(), len(model.classes)
+    clf, classes = model.streaming(), model.classes
     hidden = model.hidden_arm_windows  # so that --calibrate-only reproduces the stored point
     out = []
     for ki, kind in enumerate(STREAM_KINDS):
         for j in range(streams):
             rng = np.random.default_rng([seed, stream, 6, ki, j])
             _, frames, _ = idle_stream(kind, seconds, rng, subjects[int(rng.integers(0, n_subjects))])
-            out.append(_windows(clf, n_classes, frames, None, hidden_low=hidden))
+            out.append(_windows(clf, classes, frames, None, hidden_low=hidden))
     cmap = default_command_map()
     for ci, label in enumerate(model.classes):
         if label not in cmap:
@@ -155,11 +176,11 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
         for k in range(clips):
             frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects,
                                             ATTEMPT_HOLD_S)  # fmt: skip
-            out.append(_windows(clf, n_classes, frames, label, onset, hidden))
-    return out + real_sequences(clf, n_classes, model.classes, real_root, hidden_low=hidden)
+            out.append(_windows(clf, classes, frames, label, onset, hidden))
+    return out + real_sequences(clf, classes, real_root, hidden_low=hidden)
 
 
-def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[str],
+def real_sequences(clf: StreamingClassifier, classes: Sequence[str],
                    root: str | os.PathLike[str] | None = None,
                    subjects: Sequence[int] | None = None, hidden_low: bool = False) -> list[Recorded]:  # fmt: skip
     """Every real UTD-MHAD clip of the *training* subjects s1-s5 as the real-data eval streams
@@ -176,14 +197,15 @@ def real_sequences(clf: StreamingClassifier, n_classes: int, classes: Sequence[s
         raise ValueError(f"calibration uses training subjects only ({TRAIN_SUBJECTS}), got {chosen}")
     for clip in utd_clips(root, chosen):
         label = clip.label if clip.label in cmap and clip.label in classes else None
-        out.append(replace(_windows(clf, n_classes, padded(clip.frames), label, LEAD_IN_S, hidden_low), real=True))
+        out.append(replace(_windows(clf, classes, padded(clip.frames), label, LEAD_IN_S, hidden_low), real=True))
     return out
 
 
 def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: CommandGate,
            agree: int = AGREE) -> list[tuple[float, str]]:  # fmt: skip
     """(time [s], gesture) of the commands that fire on ``seq`` (recogniser hysteresis with the
-    swing check at ``far.swing_amplitude`` + runtime gate)."""
+    swing check at ``far.swing_amplitude``, which a window read by the overhead rule skips, as at
+    run time + runtime gate)."""
     hyst = LabelHysteresis(agree, far, idle_indices(classes))
     flt = CommandGateFilter(gate, default_command_map())
     ok = None
@@ -199,7 +221,8 @@ def replay(seq: Recorded, classes: Sequence[str], far: FarHysteresis, gate: Comm
     fired = []
     for i, (p, d) in enumerate(zip(seq.probs, seq.distance, strict=True)):
         t = i / RATE_HZ
-        c = hyst.step(None if np.isnan(p[0]) else p, float(d), None if ok is None else ok[i])
+        rule = seq.overhead is not None and bool(seq.overhead[i])
+        c = hyst.step(None if np.isnan(p[0]) else p, float(d), None if ok is None or rule else ok[i])
         ev = flt.update(0, None if c is None else Estimate(classes[c], float(p[c]), t), t)
         if ev is not None:
             fired.append((t, ev.gesture))
