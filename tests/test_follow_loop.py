@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from agribot.control.follow import FollowController
+from agribot.control.follow import RETREAT_DWELL, FollowController
 from agribot.control.smoother import VelocitySmoother
 from agribot.core.contracts import CommandEvent, Person, Snapshot
 from agribot.mission import Following, Robot, Smoothing
@@ -60,6 +60,13 @@ def test_follow_controller_never_backs_away_from_a_worker_outside_the_stand_off(
     ctl.reset()
     v, _, _ = ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)  # surely back at work: back off to far
     assert v < 0.0
+    ctl.reset()
+    # waiting at the far goal, her target point jumps closer for a moment (she turns to load): no back-off
+    vs = [ctl.command(x, 0.0, 2.0, 0.1, may_reverse=True)[0] for x in [1.8] * 5 + [1.6] * 5 + [1.8] * 5]
+    assert min(vs) >= 0.0
+    # ... held for RETREAT_DWELL it is a back-off
+    vs = [ctl.command(1.6, 0.0, 2.0, 0.1, may_reverse=True)[0] for _ in range(round(RETREAT_DWELL / 0.1))]
+    assert max(vs[:-1]) >= 0.0 and vs[-1] < 0.0
     ctl.reset()
     v, _, _ = ctl.command(1.9, 0.0, 2.0, 0.1, may_reverse=True)  # noise around the goal never reverses
     assert v == 0.0

@@ -66,6 +66,8 @@ def pure_pursuit_omega(v: float, eta: float, x: float, y: float, kp: float,
 
 
 RETREAT_BAND = 0.3  # [m] inside a far goal before backing off to it: noise around the goal never reverses
+RETREAT_DWELL = 1.0  # [s] ... held this long once the robot has waited at that goal: her target point jumping
+#   closer as she turns to load is no back-off (a goal not reached yet since it was set: at once)
 FEEDFORWARD_TAU = 1.0  # [s] time constant of the feed-forward speed's low-pass
 CREEP = 0.06  # [m/s] the least forward speed outside the goal's band (above the smoother's deadband)
 
@@ -82,6 +84,9 @@ class FollowController:
     def __post_init__(self) -> None:
         self.pid = PID(self.cfg.kp, self.cfg.ki, self.cfg.kd, -self.max_reverse, self.max_speed)
         self._ff = 0.0  # [m/s] low-passed feed-forward speed
+        self._retreat_for = 0.0  # [s] the back-off's condition has held this long
+        self._d_goal = math.nan  # [m] the last call's goal
+        self._at_goal = False  # the robot has been within RETREAT_BAND of that goal since it was set
 
     @property
     def reverse_below(self) -> float:
@@ -92,6 +97,9 @@ class FollowController:
     def reset(self) -> None:
         self.pid.reset()
         self._ff = 0.0
+        self._retreat_for = 0.0
+        self._d_goal = math.nan
+        self._at_goal = False
 
     def command(self, x: float, y: float, d_goal: float, dt: float, radial_speed: float = 0.0,
                 may_reverse: bool = False) -> tuple[float, float, float]:  # fmt: skip
@@ -102,7 +110,11 @@ class FollowController:
         worker is followed without the steady lag of a pure PID (eta = v / Kp); it is
         low-passed (``FEEDFORWARD_TAU``), and Eq 16 acts on eta less ``cfg.distance_deadband``. The robot
         reverses only inside the near stand-off (:attr:`reverse_below`), or, with ``may_reverse``,
-        to back off to a far ``d_goal`` it is more than ``RETREAT_BAND`` inside of.
+        to back off to a far ``d_goal`` it is more than ``RETREAT_BAND`` inside of: at once while
+        it has not been within that band of the goal since the goal was set (the near goal
+        released, her track found again), after ``RETREAT_DWELL`` once it has (her target point
+        moves closer as she turns towards the robot to load, before any recogniser can tell: a
+        back-off then would be backing away from her).
         """
         d = math.hypot(x, y)
         eta = d - d_goal
@@ -123,10 +135,18 @@ class FollowController:
             v = max(v, min(math.sqrt(2.0 * self.cfg.approach_decel * (eta - band)), self.max_speed))
         if eta > band and 0.0 < v < CREEP:
             v = CREEP  # close the last centimetres to the goal instead of stalling short of it
-        if v < 0.0 and d > self.reverse_below and not (may_reverse and eta < -RETREAT_BAND):
+        if not abs(d_goal - self._d_goal) < 0.05:
+            self._at_goal = False  # a new goal (or the first tick): not reached yet
+        self._d_goal = d_goal
+        self._at_goal = self._at_goal or eta >= -RETREAT_BAND
+        retreat = may_reverse and eta < -RETREAT_BAND
+        self._retreat_for = self._retreat_for + dt if retreat else 0.0
+        settled = not self._at_goal or self._retreat_for >= RETREAT_DWELL - 1e-9
+        if v < 0.0 and d > self.reverse_below and not (retreat and settled):
             # Too close for the far goal but not inside the near stand-off: wait for her to move
             # on instead of backing away from a worker who loads or picks right there (unless the
-            # tree says she is surely picking again and the robot is well inside the far goal).
+            # tree says she is surely picking again and the robot is well inside the far goal: at
+            # once if it has not reached that goal yet, else after RETREAT_DWELL).
             v = 0.0
         omega = pure_pursuit_omega(v, eta, x, y, self.cfg.kp)
         # Turn on the spot towards a target far off the heading rather than drive away.
