@@ -551,6 +551,7 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     f = metrics(rec)
     return row | {"wall_s": rec.wall_time, "intent": f["intent"], "invariant_violations": f["invariant_violations"],
                   "min_gap_m": _finite(f["min_gap_m"]), "collisions": f["collisions"],
+                  "collisions_robot_still": f["collisions_robot_still"],
                   "commands_accepted": f["commands_accepted"]}  # fmt: skip
 
 
@@ -748,6 +749,8 @@ def figures(commands: Iterable[str]) -> list[Figure]:
                lambda r: ride(r)["reversing_still"], None, 0),
         Figure("min_gap_m", "min gap to people [m]", "mean", lambda r: r["min_gap_m"], None, 2),
         Figure("collisions", "collisions", "total", lambda r: r["collisions"], ("==", 0), 0),
+        Figure("collisions_robot_still", "  of them a person walking into the standing robot", "total",
+               lambda r: r.get("collisions_robot_still"), None, 0),
         Figure("invariant_violations", "safety invariant violations (ticks)", "total",
                lambda r: sum(r["invariant_violations"].values()), ("==", 0), 0),
     ]  # fmt: skip

@@ -159,7 +159,8 @@ def _summary(name: str, f: dict, checks: list, out: Path) -> None:  # type: igno
         ("commands accepted / ignored", f"{f['commands_accepted']} / {f['commands_ignored']}"),
         ("obeyed from others", str(f["accepted_from_others"])),
         ("safety interventions", str(f["safety_interventions"])),
-        ("collisions", str(f["collisions"])),
+        ("collisions", f"{f['collisions']}" + (f" ({f['collisions_robot_still']} a person walking into the "
+                                                 f"standing robot)" if f["collisions_robot_still"] else "")),
         ("min gap to people", f"{f['min_gap_m']:.2f} m"),
         ("min clearance to obstacles", f"{f['min_clearance_m']:.2f} m"),
     ]

@@ -128,3 +128,20 @@ def test_camera_stalls_stop_the_robot() -> None:
     for _ in range(20):
         cmd = runner.tick()
     assert (cmd.v, cmd.w) == (0.0, 0.0) and "stale perception" in cmd.interventions
+
+
+def test_a_person_walking_into_the_standing_robot_is_a_collision_the_robot_did_not_cause() -> None:
+    from agribot.mission import Mission
+    from agribot.report.expectations import metrics
+
+    m = Mission.model_validate({
+        "name": "walk_through", "seed": 1, "duration": 12, "world": {"size": [20, 10]},
+        "robot": {"pose": [5.0, 5.0, 0.0]},  # nobody locks it: it stands still
+        "workers": [{"id": "ana", "pose": [9.0, 5.0, 3.14159],
+                     "script": [{"walk_to": [1.0, 5.0], "speed": 1.0}]}],  # straight through the robot
+    })  # fmt: skip
+    runner = MissionRunner(m)
+    rec = runner.run()
+    f = metrics(rec)
+    assert f["collisions"] == 1 and f["collisions_robot_still"] == 1
+    assert sum(f["invariant_violations"].values()) == 0  # the monitor does not blame the robot

@@ -88,6 +88,7 @@ def metrics(rec: Recorder) -> dict[str, Any]:
         "accepted_from_others": rec.accepted_from_others,
         "safety_interventions": sum(e["type"] == "safety" for e in ev),
         "collisions": sum(e["type"] == "collision" for e in ev),
+        "collisions_robot_still": sum(e["type"] == "collision" and e.get("robot_still", False) for e in ev),
         "identity_switches": rec.identity_switches,
         "locked_switches": rec.locked_switches,
         "followed_workers": sorted({w for w in rec.series.followed if w}),
