@@ -206,6 +206,7 @@ def fuzz(seeds: list[int], jobs: int = 1, progress: bool = True, gesture: str = 
             "locked_switch_seeds": [r["seed"] for r in results if r["locked_switches"]],
             "obeyed_from_others": sum(r["obeyed_from_others"] for r in results),
             "identity_releases": sum(r["identity_releases"] for r in results),
+            "identity_release_seeds": [r["seed"] for r in results if r["identity_releases"]],
             "estops_obeyed": sum(r["estops"] for r in results),
             "estops_from_unlocked": sum(r["estops_from_unlocked"] for r in results),
             "estop_latency_n": len(lat),
@@ -251,7 +252,9 @@ def main(argv: list[str]) -> int:
     ident.add_column("value", justify="right")
     ident.add_row("person behind the locked track changed", f"{res['locked_switches']} times in "
                                                              f"{res['missions_with_locked_switch']} missions")
-    ident.add_row("locks released on identity doubt", str(res["identity_releases"]))
+    seeds = res["identity_release_seeds"]
+    ident.add_row("locks released on identity doubt",
+                  str(res["identity_releases"]) + (f" (seeds {', '.join(map(str, seeds[:10]))})" if seeds else ""))
     ident.add_row("commands obeyed from a person other than the locked worker", str(res["obeyed_from_others"]))
     ident.add_row("emergency stops obeyed (from someone not locked)",
                   f"{res['estops_obeyed']} ({res['estops_from_unlocked']})")
