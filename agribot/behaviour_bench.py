@@ -110,7 +110,14 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "with the code before the held near goal (125076 and 125196 came from it: a harvest label at the far "
             "goal now releases the hold); eval seeds 126000-126209 were reported on (that code), then 126207 looked "
             "into (the tracker's REJOIN_BLIND followed, checked on tune seeds 0-59); eval seeds 127000-129199 were "
-            "reported on (this code); eval seeds from 129200 were never used")  # fmt: skip
+            "reported on (the previous stop's code), then 128355 and 128955 looked into (the upper-torso "
+            "descriptor with the hips hidden followed, checked on tune seeds 0-59); eval seeds 129200-129409 were "
+            "reported on (commit e45aebd), eval seeds 129410-131609 were reported on (the code before the "
+            "retreat dwell), then 129738 and 129774 looked into (RETREAT_DWELL followed, checked on tune seeds "
+            "0-59) and 130452, 131040, 131478, 131508, 131532 and 131568 replayed with it; eval seeds "
+            "131610-132709 were reported on (this code), then their 5 missions with ticks moving away from a "
+            "loading worker replayed with the dwell also after her track is found again (not kept: on tune seeds "
+            "0-179 of the harvest family 14 such ticks against 8); eval seeds from 132710 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
