@@ -34,3 +34,14 @@ def test_a_wave_outside_the_image_is_an_attempt_but_not_one_in_view() -> None:
     lock = gesture_figures(rec)["by_command"]["lock"]
     assert (lock["attempts"], lock["obeyed"], lock["in_view"], lock["obeyed_in_view"]) == (2, 1, 1, 1)
     assert lock["share"] == 0.5 and lock["share_in_view"] == 1.0
+
+
+def test_a_wave_behind_foliage_taller_than_her_is_not_one_in_view() -> None:
+    # the same two waves, with foliage 2 m tall between the robot and ana: the image frames her
+    # arms, but every joint of hers is hidden, so her wave measures the field, not the recognisers
+    hidden = TWO_LOCKS.replace("recognisers:", "world:\n  occlusion_zones:\n"
+                               "    - {center: [4.5, 5.0], size: [0.6, 3.0], height: 2.0}\nrecognisers:")
+    rec = MissionRunner(parse_mission(hidden)).run()
+    assert [(w, seen) for (w, _), seen in rec.arms_in_view.items()] == [("ben", False), ("ana", False)]
+    lock = gesture_figures(rec)["by_command"]["lock"]
+    assert (lock["attempts"], lock["obeyed"], lock["in_view"]) == (2, 0, 0)

@@ -187,7 +187,8 @@ class Recorder:
                 self._arms[w.worker] = []
             label, onset = self._gesture[w.worker]
             if label not in ("standing", "walking") and onset + HOLD_FROM <= t < onset + HOLD_FROM + HOLD_S:
-                self._arms[w.worker].append(self.sim.camera.in_image(w.joints, (r.x, r.y, r.heading))[ARMS])
+                pose = (r.x, r.y, r.heading)
+                self._arms[w.worker].append(self.sim.camera.in_image(w.joints, pose, self.sim.occluders)[ARMS])
             hx, hy = (w.joints[11, :2] + w.joints[12, :2]) / 2.0
             self.series.workers[w.worker].append((float(hx), float(hy)))
             fx, fy = frames.world_to_robot(hx, hy, (r.x, r.y, r.heading))
@@ -287,8 +288,9 @@ class Recorder:
 
     def _close_episode(self, worker: str, label: str, onset: float, end: float) -> None:
         """Append a finished gesture episode and judge its view: in view when every arm joint
-        (shoulders, elbows, wrists) was inside the image on at least half the ticks of the hold
-        (the gesture eval's rule, :func:`models.gesture.evaluate.gesture_in_view`)."""
+        (shoulders, elbows, wrists) was inside the image, and not behind a crop row or obstacle,
+        on at least half the ticks of the hold (the gesture eval's rule,
+        :func:`models.gesture.evaluate.gesture_in_view`, with the world's occluders)."""
         self.gesture_episodes.append((worker, label, onset, end))
         masks = self._arms.pop(worker, [])
         self.arms_in_view[(worker, onset)] = bool((np.mean(masks, axis=0) >= 0.5).all()) if masks else True

@@ -102,10 +102,18 @@ class RGBDCamera:
         w, h = cam.size
         return u, v, z, (z > cam.min_range) & (z < cam.max_range) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
 
-    def in_image(self, joints_world: np.ndarray, robot_pose: tuple[float, float, float]) -> np.ndarray:
+    def in_image(self, joints_world: np.ndarray, robot_pose: tuple[float, float, float],
+                 occluders: Occluders | None = None) -> np.ndarray:  # fmt: skip
         """Which of a person's true joints (17, 3) [m, world frame] the image holds from ``robot_pose``
-        (x, y, heading) [m, m, rad]: the geometry alone, no estimator noise or occlusion. (17,) bool."""
-        return self._project(np.asarray(joints_world, dtype=float), robot_pose)[3]
+        (x, y, heading) [m, m, rad]: the geometry alone, no estimator noise; with ``occluders``, a
+        joint behind one of its boxes (a crop row, an obstacle) is not held, as :meth:`observe`
+        hides it. (17,) bool."""
+        pts = np.asarray(joints_world, dtype=float)
+        held = self._project(pts, robot_pose)[3]
+        if occluders is not None and occluders.boxes:
+            x0, y0, _ = robot_pose
+            held &= ~np.isfinite(occluders.first_hit(np.array([x0, y0, self.camera.height]), pts))
+        return held
 
 
 def view_through_camera(
