@@ -67,6 +67,7 @@ INVARIANTS: tuple[str, ...] = (
 EPS = 1e-6
 TURN_EPS = 1e-3  # [m/s] closing-rate tolerance of the turning check
 MOVING = 0.05  # [m/s] below this outline speed the robot counts as standing still
+SWEEP_ARM = 0.7  # [m] lever of the outline's sweep when turning: outline speed = SWEEP_ARM · |ω|
 
 
 @dataclass
@@ -150,7 +151,7 @@ class InvariantMonitor:
         # A person walking into the robot is not the robot's doing: contact counts only while the
         # robot drives towards that person or sweeps round by turning.
         ahead = abs(true_nearest_x) > r.length / 2.0  # ahead of the front or behind the back, not beside
-        pushing = (ahead and v * true_nearest_x > 0.0 and abs(v) > MOVING) or 0.7 * abs(w) > MOVING
+        pushing = (ahead and v * true_nearest_x > 0.0 and abs(v) > MOVING) or SWEEP_ARM * abs(w) > MOVING
         if true_clearance <= 0.0 or (true_min_gap <= 0.0 and pushing):
             out.append("collision")
         self._prev_mode = mode

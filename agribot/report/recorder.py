@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from agribot.control.monitor import MOVING
+from agribot.control.monitor import MOVING, SWEEP_ARM
 from agribot.control.safety import SafeCommand, outline_distance
 from agribot.core import frames
 from agribot.core.contracts import Decision, Goal, Snapshot
@@ -122,7 +122,7 @@ class Recorder:
         colliding = clearance <= 0.0 or (bool(gaps) and min(gaps) <= 0.0)
         if colliding and not self._colliding:
             # the robot stood still (its last command below MOVING) and a person walked into it
-            still = clearance > 0.0 and (not s.v or (abs(s.v[-1]) < MOVING and abs(s.w[-1]) * 0.7 < MOVING))
+            still = clearance > 0.0 and (not s.v or (abs(s.v[-1]) < MOVING and SWEEP_ARM * abs(s.w[-1]) < MOVING))
             self.events.append({"t": t, "type": "collision", "clearance": round(clearance, 3),
                                 "min_gap": round(min(gaps), 3) if gaps else None,
                                 "robot_still": still})  # fmt: skip

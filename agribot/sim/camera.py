@@ -49,7 +49,6 @@ class RGBDCamera:
         if not people_world:
             return []
         cam, per = self.camera, self.perception
-        x0, y0, _ = robot_pose
         pts = np.concatenate(people_world, axis=0)  # (P*17, 3)
         u, v, z, in_view = self._project(pts, robot_pose)
         w, h = cam.size
@@ -61,7 +60,7 @@ class RGBDCamera:
         conf = np.clip(VISIBLE_CONF[0] + VISIBLE_CONF[1] * gauss[1], 0.5, 1.0)
         weak = unif[0] < per.joint_dropout
         if occluders is not None and occluders.boxes:
-            frac = occluders.first_hit(np.array([x0, y0, cam.height]), pts)
+            frac = self._first_hit(pts, robot_pose, occluders)
             hidden = np.isfinite(frac)
             depth = np.where(hidden, frac * z, depth)  # the occluder's depth along the ray
             weak |= hidden
@@ -111,9 +110,14 @@ class RGBDCamera:
         pts = np.asarray(joints_world, dtype=float)
         held = self._project(pts, robot_pose)[3]
         if occluders is not None and occluders.boxes:
-            x0, y0, _ = robot_pose
-            held &= ~np.isfinite(occluders.first_hit(np.array([x0, y0, self.camera.height]), pts))
+            held &= ~np.isfinite(self._first_hit(pts, robot_pose, occluders))
         return held
+
+    def _first_hit(self, pts: np.ndarray, robot_pose: tuple[float, float, float], occluders: Occluders) -> np.ndarray:
+        """Where along the ray from the camera to each point (N, 3) [m, world] an occluder box is
+        first hit, as a share of the ray (N,); inf where nothing hides the point."""
+        x0, y0, _ = robot_pose
+        return occluders.first_hit(np.array([x0, y0, self.camera.height]), pts)
 
 
 def view_through_camera(
