@@ -158,3 +158,31 @@ def test_a_person_who_left_the_image_is_kept_clear_of_where_he_was_seen_and_wher
                     pytest.approx((4.05, -1.0)), pytest.approx((4.0, -1.0))]  # fmt: skip
     him.last_seen = 10.0  # detected this tick: nothing but the track itself
     assert remembered_people(tracker, pose, 10.0, seen, exclude=1) == [pytest.approx((4.0, -1.0))]  # type: ignore[arg-type]
+
+
+def test_a_safety_ring_return_at_the_followed_workers_detected_body_is_her_not_a_bystander() -> None:
+    """Eval seed 132702: turning to load, her track's point ran 0.51 m ahead of her body (1.59 m
+    ahead, her detected body and the ring's return of her legs 2.03 and 2.10 m): the return is
+    her, not a bystander 2.1 m ahead (which cut the robot from 0.44 to 0.2 m/s in a tick). A
+    return at her body while her track's point is farther from the robot than it is kept (the
+    governor keeps clear of the nearer place); one 0.6 m from both is someone else."""
+    from types import SimpleNamespace
+
+    from agribot.core.contracts import Person
+    from agribot.navigation.localisation import PoseEstimate
+    from agribot.stack.glue import remembered_people
+
+    her = SimpleNamespace(id=1, last_seen=10.0, position=np.array([1.59, -0.06]), seen_at=np.array([1.59, -0.06]),
+                          anchor=np.array([2.03, 0.01]))  # fmt: skip
+    tracker = SimpleNamespace(confirmed=lambda: [her], tracks={1: her})
+    pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
+    seen = [Person(1, 1.59, -0.06, True)]
+    assert remembered_people(tracker, pose, 10.0, seen, ((2.10, 0.015),), exclude=1) == []  # type: ignore[arg-type]
+    other = (2.10, 0.62)  # 0.61 m from her body, 0.94 m from her point
+    assert remembered_people(tracker, pose, 10.0, seen, (other,), exclude=1) == [other]  # type: ignore[arg-type]
+    her.position = np.array([2.5, 0.0])  # her point beyond the return: the return is the nearer place
+    seen = [Person(1, 2.5, 0.0, True)]
+    assert remembered_people(tracker, pose, 10.0, seen, ((1.95, 0.0),), exclude=1) == [(1.95, 0.0)]  # type: ignore[arg-type]
+    her.position, her.last_seen = np.array([1.59, -0.06]), 9.9  # not detected this tick: no body seen now
+    assert remembered_people(tracker, pose, 10.0, [Person(1, 1.59, -0.06, True)], ((2.10, 0.015),),
+                             exclude=1) == [(2.10, 0.015)]  # type: ignore[arg-type]  # fmt: skip

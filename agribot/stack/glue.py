@@ -91,7 +91,14 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
     first tick the track goes undetected, where it coincides with the prediction, so it parts from
     it gradually instead of appearing at once (a threshold of 0.15 m apart made it appear 0.51 m
     from the robot's outline and stopped a creep in one tick: eval seed 118150). Then safety-ring
-    returns (360°) not within ``RING_MERGE`` of anyone known."""
+    returns (360°) not within ``RING_MERGE`` of anyone known: of a track's filtered position, or of
+    where its body (the matched observation's anchor) was detected this tick -- the filter follows
+    a point of the legs that can run ahead of her body (as she turns to load, 0.44 m in three
+    ticks) while the ring sees her legs where they are (merged so only while her track's point is
+    no farther from the robot than the return: the governor then keeps clear of the nearer of
+    the two); eval seed 132702: her own return, 0.51 m
+    from her track's point and 0.08 m from her detected body, was taken for a bystander 2.1 m
+    ahead and cut the robot from 0.44 to 0.2 m/s in a tick."""
     seen = {p.track_id for p in people}
     nearby: list[tuple[float, float]] = []
     for tr in tracker.confirmed():
@@ -103,9 +110,19 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
         if tr.id != exclude and tr.last_seen < t and tr.seen_at is not None:
             x, y = world_to_robot(tr.seen_at, pose)
             nearby.append((float(x), float(y)))
+    if not ring:
+        return nearby
     known = [(p.x, p.y) for p in people] + nearby
+    bodies = []  # (x, y) of a body detected this tick, and the range [m] its track's point is kept at
+    for p in people:
+        tr = tracker.tracks.get(p.track_id)
+        if tr is not None and tr.last_seen == t and tr.anchor is not None:
+            ax, ay = world_to_robot(tr.anchor, pose)
+            bodies.append((float(ax), float(ay), math.hypot(p.x, p.y)))
     for x, y in ring:
-        if all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
+        near_body = any(math.hypot(x - bx, y - by) <= RING_MERGE and kept <= math.hypot(x, y)
+                        for bx, by, kept in bodies)  # fmt: skip
+        if not near_body and all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
             nearby.append((x, y))
             known.append((x, y))
     return nearby
