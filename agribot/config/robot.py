@@ -147,7 +147,7 @@ class Robot(Strict):
     max_yaw_rate: Annotated[Finite, Field(gt=0.0, le=3.0)] = 1.2  # [rad/s]
     max_yaw_accel: Annotated[Finite, Field(gt=0.0, le=10.0)] = 3.0  # [rad/s^2]
     camera: Camera = Camera()
-    proximity_range: Annotated[Finite, Field(ge=0.0, le=20.0)] = 2.5  # [m] 360-degree safety ring; 0: none
+    proximity_range: Annotated[Finite, Field(ge=0.0, le=20.0)] = 4.0  # [m] 360° leg ring; 0: none (README: its reach)
     operator: list[OperatorEvent] = []
 
 
