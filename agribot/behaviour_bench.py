@@ -115,10 +115,12 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "reported on (commit e45aebd), eval seeds 129410-131609 were reported on (the code before the "
             "retreat dwell), then 129738 and 129774 looked into (RETREAT_DWELL followed, checked on tune seeds "
             "0-59) and 130452, 131040, 131478, 131508, 131532 and 131568 replayed with it; eval seeds "
-            "131610-132709 were reported on (this code), then their 5 missions with ticks moving away from a "
+            "131610-132709 were reported on (commit 2bfeb15), then their 5 missions with ticks moving away from a "
             "loading worker replayed with the dwell also after her track is found again (not kept: on tune seeds "
             "0-179 of the harvest family 14 such ticks against 8), and 131764's missed emergency stop looked into "
-            "(a joint behind a row counts as out of view since); eval seeds from 132710 were never used")  # fmt: skip
+            "(a joint behind a row counts as out of view since), and their 5 steps beyond the acceleration limit "
+            "(the safety ring's 4 m reach and a ring return at her detected body followed, checked on tune seeds "
+            "0-119; 121206 replayed); eval seeds from 132710 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
