@@ -92,13 +92,13 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
     it gradually instead of appearing at once (a threshold of 0.15 m apart made it appear 0.51 m
     from the robot's outline and stopped a creep in one tick: eval seed 118150). Then safety-ring
     returns (360°) not within ``RING_MERGE`` of anyone known: of a track's filtered position, or of
-    where its body (the matched observation's anchor) was detected this tick -- the filter follows
-    a point of the legs that can run ahead of her body (as she turns to load, 0.44 m in three
-    ticks) while the ring sees her legs where they are (merged so only while her track's point is
-    no farther from the robot than the return: the governor then keeps clear of the nearer of
-    the two); eval seed 132702: her own return, 0.51 m
-    from her track's point and 0.08 m from her detected body, was taken for a bystander 2.1 m
-    ahead and cut the robot from 0.44 to 0.2 m/s in a tick."""
+    where its body (the matched observation's anchor) was detected this tick while the track's
+    point is no farther from the robot than the return (the governor keeps clear of the nearer of
+    the two). The filter follows a point of the legs that can run ahead of the body while the ring
+    sees the legs where they are: eval seed 132702, a worker turning to load, her point 0.44 m
+    nearer in three ticks; her own return, 0.51 m from her track's point and 0.08 m from her
+    detected body, was taken for a bystander 2.1 m ahead and cut the robot from 0.44 to 0.2 m/s
+    in a tick."""
     seen = {p.track_id for p in people}
     nearby: list[tuple[float, float]] = []
     for tr in tracker.confirmed():
@@ -113,7 +113,7 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
     if not ring:
         return nearby
     known = [(p.x, p.y) for p in people] + nearby
-    bodies = []  # (x, y) of a body detected this tick, and the range [m] its track's point is kept at
+    bodies: list[tuple[float, float, float]] = []  # a body detected this tick (x, y) and its track's range [m]
     for p in people:
         tr = tracker.tracks.get(p.track_id)
         if tr is not None and tr.last_seen == t and tr.anchor is not None:
