@@ -120,7 +120,8 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "0-179 of the harvest family 14 such ticks against 8), and 131764's missed emergency stop looked into "
             "(a joint behind a row counts as out of view since), and their 5 steps beyond the acceleration limit "
             "(the safety ring's 4 m reach and a ring return at her detected body followed, checked on tune seeds "
-            "0-119; 121206 replayed); eval seeds from 132710 were never used")  # fmt: skip
+            "0-119; 121206 replayed); eval seeds 132710-135009 were reported on (this code), then the split of "
+            "134673 looked into; eval seeds from 135010 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
