@@ -10,7 +10,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agribot.control.monitor import InvariantMonitor
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, near_cap, near_speed_for, turn_closing_rate
+from agribot.control.safety import (
+    PersonGap,
+    SafeCommand,
+    SafetyGovernor,
+    near_cap,
+    near_speed_for,
+    outline_distance,
+    profile_decel,
+    turn_closing_rate,
+)
 from agribot.core.vocabulary import Mode
 from agribot.core.world import Box, Occluders, boxes_in_robot_frame
 from agribot.mission import Robot, Safety
@@ -212,3 +221,19 @@ def test_driving_beside_a_box_keeps_its_speed_and_driving_at_it_is_braked() -> N
     ahead = Box(ROBOT.length / 2.0 + 0.51 + 0.1, 0.0, 0.2, 4.0, 1.0)  # a wall 0.51 m ahead
     out = _gov([ahead]).govern(0.9, 0.0, pose=(0.0, 0.0, 0.0), people=[], perception_age=0.0, estop=False)
     assert out.v == pytest.approx(at, abs=1e-3) and "obstacle 0.51 m: braking" in out.interventions
+
+
+def test_the_default_safety_ring_sees_a_bystander_before_his_near_people_cap_falls_below_top_speed() -> None:
+    """The 360° ring must reach past the outline gap at which the near-people cap for a bystander
+    (seed 002's near_speed inside near_radius, the braking profile outside) falls below the robot's
+    top speed: otherwise someone walking into the ring from outside the camera's view cuts the
+    robot past its deceleration limit (eval seeds 131669, 132035, 132215, 132629 with a 2.5 m
+    ring). Checked for the default robot at every bearing of the ring's edge."""
+    robot, safety = Robot(), Safety()
+    reach = robot.proximity_range
+    for deg in range(0, 181, 5):
+        a = math.radians(deg)
+        x, y = reach * math.cos(a), reach * math.sin(a)
+        gap = outline_distance(x, y, robot.length, robot.width)
+        cap = near_cap(gap, safety.near_radius, safety.near_speed, profile_decel(PersonGap(x, y), robot.max_accel))
+        assert cap >= robot.max_speed, f"at {deg}°: cap {cap:.2f} m/s below the top speed {robot.max_speed} m/s"
