@@ -58,9 +58,16 @@ def test_follow_controller_never_backs_away_from_a_worker_outside_the_stand_off(
     v, _, _ = ctl.command(0.8, 0.0, 1.0, 0.1)  # she stepped inside the near stand-off: give her room
     assert v < 0.0
     ctl.reset()
-    v, _, _ = ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)  # surely back at work: back off to far
+    ctl.command(1.3, 0.0, 0.85, 0.1)  # near goal while she loads ...
+    v, _, _ = ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)  # ... surely back at work: back off to far
     assert v < 0.0
+    ctl.reset()  # her track lost (crouched behind the row) and found again: its first goal never backs off
+    vs = [ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)[0] for _ in range(3 * round(RETREAT_DWELL / 0.1))]
+    assert min(vs) >= 0.0
+    ctl.command(1.3, 0.0, 0.85, 0.1)  # until the goal changes (she loads, then picks again)
+    assert ctl.command(1.3, 0.0, 2.0, 0.1, may_reverse=True)[0] < 0.0
     ctl.reset()
+    ctl.command(1.8, 0.0, 0.85, 0.1)
     # waiting at the far goal, her target point jumps closer for a moment (she turns to load): no back-off
     vs = [ctl.command(x, 0.0, 2.0, 0.1, may_reverse=True)[0] for x in [1.8] * 5 + [1.6] * 5 + [1.8] * 5]
     assert min(vs) >= 0.0

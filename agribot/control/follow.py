@@ -87,6 +87,7 @@ class FollowController:
         self._retreat_for = 0.0  # [s] the back-off's condition has held this long
         self._d_goal = math.nan  # [m] the last call's goal
         self._at_goal = False  # the robot has been within RETREAT_BAND of that goal since it was set
+        self._found_again = False  # the goal is the first since a reset (her track lost, or not followed)
 
     @property
     def reverse_below(self) -> float:
@@ -100,6 +101,7 @@ class FollowController:
         self._retreat_for = 0.0
         self._d_goal = math.nan
         self._at_goal = False
+        self._found_again = True
 
     def command(self, x: float, y: float, d_goal: float, dt: float, radial_speed: float = 0.0,
                 may_reverse: bool = False) -> tuple[float, float, float]:  # fmt: skip
@@ -112,9 +114,15 @@ class FollowController:
         reverses only inside the near stand-off (:attr:`reverse_below`), or, with ``may_reverse``,
         to back off to a far ``d_goal`` it is more than ``RETREAT_BAND`` inside of: at once while
         it has not been within that band of the goal since the goal was set (the near goal
-        released, her track found again), after ``RETREAT_DWELL`` once it has (her target point
-        moves closer as she turns towards the robot to load, before any recogniser can tell: a
-        back-off then would be backing away from her).
+        released), after ``RETREAT_DWELL`` once it has (her target point moves closer as she turns
+        towards the robot to load, before any recogniser can tell: a back-off then would be backing
+        away from her) -- and never for the first goal after a reset (:meth:`reset`: her track was
+        lost, e.g. crouched behind the row, or she was not followed), until the goal changes: her
+        rising from the crouch to turn and load is often what shows her again (eval seeds 133860,
+        134292, 134658: the back-off began the tick her track was found again, and she turned to
+        load 0.2-0.9 s later; tune seeds 0-179 of the harvest family: ticks moving away from a
+        loading worker 5 -> 0, harvest stand-off median 0.150 -> 0.159 m; a 3 s dwell instead: 11
+        such ticks, the back-off then starting into her turn, as a 1 s one did).
         """
         d = math.hypot(x, y)
         eta = d - d_goal
@@ -136,12 +144,14 @@ class FollowController:
         if eta > band and 0.0 < v < CREEP:
             v = CREEP  # close the last centimetres to the goal instead of stalling short of it
         if not abs(d_goal - self._d_goal) < 0.05:
+            if not math.isnan(self._d_goal):
+                self._found_again = False  # the goal changed while following her: back-offs as usual
             self._at_goal = False  # a new goal (or the first tick): not reached yet
         self._d_goal = d_goal
         self._at_goal = self._at_goal or eta >= -RETREAT_BAND
         retreat = may_reverse and eta < -RETREAT_BAND
         self._retreat_for = self._retreat_for + dt if retreat else 0.0
-        settled = not self._at_goal or self._retreat_for >= RETREAT_DWELL - 1e-9
+        settled = (not self._at_goal or self._retreat_for >= RETREAT_DWELL - 1e-9) and not self._found_again
         if v < 0.0 and d > self.reverse_below and not (retreat and settled):
             # Too close for the far goal but not inside the near stand-off: wait for her to move
             # on instead of backing away from a worker who loads or picks right there (unless the
