@@ -65,6 +65,8 @@ class TrackerConfig:
     recent: float = 1.0  # [s] a track seen this recently is associated first
     stale_exclusion: float = 3.0  # [m] long-unseen tracks never take detections this near a recent one
     outlier_sigmas: float = 4.0  # reject KF updates beyond this many innovation sigmas
+    reinit_after: int = 2  # this many rejected points in a row that agree re-initialise the filter there
+    reinit_agree: float = 0.15  # [m] consecutive rejected points this close agree (1.5 m/s at 10 Hz)
     lost_after: float = 1.0  # target lost after this long without a following point
     drop_in_view: float = 4.0  # delete a visible-but-undetected track after this
     drop_out_of_view: float = 120.0  # delete an out-of-view track after this
@@ -132,6 +134,9 @@ class Track:
     first_look: float | None = None  # [s] when the first descriptor was folded in
     seen_with: frozenset[int] = frozenset()  # tracks detected on the same tick as this one (other people)
     seen_at: np.ndarray | None = None  # world (x, y) [m] of the smoothed position at the latest detection
+    rejected: np.ndarray | None = None  # world (x, y) [m] of the latest point the gate rejected
+    rejected_at: float = -math.inf  # [s] when it was rejected
+    rejected_run: int = 0  # rejected points in a row, each agreeing with the one before
 
     @property
     def position(self) -> np.ndarray:
@@ -443,7 +448,17 @@ class PersonTracker:
         return ob.world
 
     def _correct(self, tr: Track, point: np.ndarray, t: float) -> None:
-        """Kalman update with a following point (world x, y), gated on the innovation."""
+        """Kalman update with a following point (world x, y), gated on the innovation.
+
+        A point beyond ``outlier_sigmas`` is rejected, unless the target was lost (re-acquired
+        after a gap: the filter restarts there). ``reinit_after`` rejected points in a row, each
+        within ``reinit_agree`` of the one before, restart it too: the person is plainly there and
+        the filter is not. A posture change moves the point faster than the filter believes (a
+        worker rising from a crouch to load: her hips-and-knees point 0.55 m nearer in 0.4 s);
+        the one jump the gate let through gave it a 1.6 m/s velocity towards the robot, the gate
+        then refused every later point, and the track ran 0.6 m ahead of her into the robot's
+        braking envelope in four ticks (behaviour eval seed 133698, a step beyond the
+        acceleration limit)."""
         cfg = self.config
         y = point - self._H @ tr.kf.x
         r = self._noise_cov(point)
@@ -454,7 +469,15 @@ class PersonTracker:
                 tr.kf = self._new_kf(point)
             else:
                 tr.kf.update(point, R=r)
-            tr.last_point = t
+            tr.last_point, tr.rejected_run = t, 0
+            return
+        agrees = (tr.rejected is not None and t - tr.rejected_at <= 1.5 * self.tick
+                  and float(np.hypot(*(point - tr.rejected))) <= cfg.reinit_agree)  # fmt: skip
+        tr.rejected, tr.rejected_at = point.copy(), t
+        tr.rejected_run = tr.rejected_run + 1 if agrees else 1
+        if tr.rejected_run >= cfg.reinit_after:
+            tr.kf = self._new_kf(point)
+            tr.last_point, tr.rejected_run = t, 0
 
     def _range_noise(self, xy: np.ndarray) -> float:
         """The following point's radial depth noise [m] at world ``xy`` (1 sigma): DEPTH_SHARE x
