@@ -103,6 +103,21 @@ def test_a_burst_longer_than_the_bridge_loses_the_person_instead_of_guessing() -
     assert fp.status == "observed" and len(fuser.history) == 1
 
 
+def test_a_hip_hidden_for_long_stays_beside_the_seen_one_at_the_bodys_width() -> None:
+    """Eval seeds 135376, 135430: a bystander beside the robot's front, one hip in the image for
+    seconds. Once the other hip and the knees go stale (unseen past the bridge) the point stays at
+    the pelvis, the hip re-placed at the width learnt while both were seen, instead of jumping half
+    a pelvis onto the seen hip."""
+    fuser = walk_fuser()
+    for k in range(10):
+        fuser.step(0.1 * k, skeleton_at(1.5, 0.9), POSE0)
+    points = [fuser.step(0.1 * k, skeleton_at(1.5, 0.9, hidden=(1, 2, 3, 4, 5)), POSE0).point for k in range(10, 40)]
+    assert fuser.unseen[1] > fuser.config.max_bridge  # the hidden hip has gone stale
+    for p in points:
+        np.testing.assert_allclose(p[:2], true_point(1.5, 0.9)[:2], atol=0.03)
+    assert fuser.hip_width == pytest.approx(0.2)
+
+
 @pytest.mark.parametrize("anchor", [True, False])
 def test_a_crouching_worker_with_hidden_hips_stays_on_her_seen_knees(anchor: bool) -> None:
     """Hips-only point, both hips hidden for 3 s (three bridges) while the knees are seen: with

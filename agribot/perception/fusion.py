@@ -34,8 +34,9 @@ robot frame (x forward, y left, z up [m]), the frame the predictor works in (see
 Honesty rules: a non-finite joint counts as unobserved (ω = 0) whatever its confidence; a
 single joint unseen for longer than ``max_bridge`` (say, knees below the image while the hips
 are seen) is *stale*: it leaves the following point and is re-imputed from the body's
-proportions instead of being extrapolated for ever; a person whose following-point joints have
-all gone unobserved for longer than ``max_bridge`` is *lost* (no point: the robot stops) and
+proportions instead of being extrapolated for ever (a stale hip whose partner is seen is put back
+beside it at the hip width learnt while both were seen, and stays in the point); a person whose
+following-point joints have all gone unobserved for longer than ``max_bridge`` is *lost* (no point: the robot stops) and
 the history restarts from the next good observation.
 """
 
@@ -58,6 +59,7 @@ LIMBS = np.asarray(LOWER_LIMB_JOINTS)
 POINT_ROWS = {"hips": (0, 1), "hips_knees": (0, 1, 2, 3)}
 KNEE_FRACTION = 0.54  # knee height / hip height (0.285 H / 0.530 H, Winter)
 ANKLE_FRACTION = 0.074  # ankle height / hip height (0.039 H / 0.530 H)
+HIP_PER_SHOULDER = 0.74  # hip width / shoulder width (0.191 H / 0.259 H, Winter)
 
 
 @dataclass(frozen=True)
@@ -238,6 +240,7 @@ class LowerLimbFuser:
         self.unseen = np.full(6, math.inf)  # [s] per joint since it was last observed (ω >= 0.5)
         self.torso_offset: np.ndarray | None = None  # world (x, y): shoulder mid-point - pelvis [m]
         self.yaw_offset: float | None = None  # [rad] shoulder-line yaw - hip-line yaw
+        self.hip_width: float | None = None  # [m] hip-to-hip distance, learnt while both hips are seen
         self._rows = list(POINT_ROWS[config.following_point])
 
     def reset(self) -> None:
@@ -246,6 +249,7 @@ class LowerLimbFuser:
         self.unseen[:] = math.inf
         self.torso_offset = None
         self.yaw_offset = None
+        self.hip_width = None
 
     @staticmethod
     def _line_yaw(left: np.ndarray, right: np.ndarray) -> float:
@@ -417,12 +421,48 @@ class LowerLimbFuser:
         if not fresh[self._rows].any():
             self.reset()
             return FusedPose(t, nan6, w, pred, None, pred_point, math.inf, "lost")
+        if hips_seen:
+            self._learn_hip_width(joints)
         if not fresh.all() and fresh[[0, 1]].any():  # stale joints: back to body proportions
+            fresh = self._place_stale_hip(joints, fresh, seen_shoulders)
             joints = impute_missing(joints, fresh)
         self._push(joints, w, pose)
         status = "observed" if self.unobserved_for == 0.0 else "bridged"
         return FusedPose(t, joints, w, pred, point_of(joints, cfg.following_point, fresh), pred_point,
                          self.unobserved_for, status)  # fmt: skip
+
+    def _learn_hip_width(self, joints: np.ndarray) -> None:
+        """Fold this tick's hip-to-hip distance [m] (both hips seen) into the running width."""
+        width = float(np.hypot(*(joints[0, :2] - joints[1, :2])))
+        a = self.config.torso_smoothing
+        self.hip_width = width if self.hip_width is None else (1 - a) * self.hip_width + a * width
+
+    def _place_stale_hip(self, joints: np.ndarray, fresh: np.ndarray, shoulders: np.ndarray | None) -> np.ndarray:
+        """A stale hip whose partner is seen, put back beside it: ``joints`` (6, 3) edited in place,
+        returns ``fresh`` (6,) with that hip usable again.
+
+        The hip line keeps the fused pose's direction (the prediction, turned to the seen shoulders'
+        yaw) and gets the body's width: the one learnt while both hips were seen, else
+        ``HIP_PER_SHOULDER`` of the seen shoulders' (Winter). Without either the hip is copied from
+        its partner (:func:`impute_missing`), as before. Copying moved the point half a pelvis
+        (0.12 m) onto the seen hip in one tick, a second after the other went unseen: a bystander
+        beside the robot's front, one hip in the image, came that much nearer and the braking
+        envelope cut the robot past its limit (behaviour eval seeds 135376, 135430)."""
+        if fresh[0] == fresh[1]:
+            return fresh
+        seen, hidden = (0, 1) if fresh[0] else (1, 0)
+        width = self.hip_width
+        if width is None and shoulders is not None:
+            width = HIP_PER_SHOULDER * float(np.hypot(*(shoulders[0, :2] - shoulders[1, :2])))
+        line = joints[hidden, :2] - joints[seen, :2]
+        norm = float(np.hypot(*line))
+        if width is None or not np.isfinite(norm) or norm < 1e-6:
+            return fresh
+        joints[hidden, :2] = joints[seen, :2] + line * (width / norm)
+        joints[hidden, 2] = joints[seen, 2]
+        out = fresh.copy()
+        out[hidden] = True
+        return out
 
 
 def stsgcn_fuser_factory(following_point: str, tick: float, weights: str | None = None,
