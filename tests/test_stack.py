@@ -186,3 +186,22 @@ def test_a_safety_ring_return_at_the_followed_workers_detected_body_is_her_not_a
     her.position, her.last_seen = np.array([1.59, -0.06]), 9.9  # not detected this tick: no body seen now
     assert remembered_people(tracker, pose, 10.0, [Person(1, 1.59, -0.06, True)], ((2.10, 0.015),),
                              exclude=1) == [(2.10, 0.015)]  # type: ignore[arg-type]  # fmt: skip
+
+
+def test_a_safety_ring_return_nearer_than_a_remembered_place_is_kept() -> None:
+    """Tune seed 88: a bystander beside the robot's front, out of the camera's view since 3 s; the
+    ring's return of his legs 0.1 m nearer than where he was remembered. The governor keeps clear of
+    both (the nearer decides), so the return does not appear only when his memory runs out; a
+    return beyond the remembered place is that place (nothing added)."""
+    from types import SimpleNamespace
+
+    from agribot.navigation.localisation import PoseEstimate
+    from agribot.stack.glue import remembered_people
+
+    him = SimpleNamespace(id=2, last_seen=7.5, position=np.array([1.05, 1.29]), seen_at=np.array([0.96, 0.96]))
+    tracker = SimpleNamespace(confirmed=lambda: [him], tracks={2: him})
+    pose = PoseEstimate(0.0, 0.0, 0.0, 0.0)
+    nearer = (0.86, 0.95)
+    assert remembered_people(tracker, pose, 10.0, [], (nearer,), exclude=1)[-1] == nearer  # type: ignore[arg-type]
+    beyond = (1.0, 1.05)
+    assert len(remembered_people(tracker, pose, 10.0, [], (beyond,), exclude=1)) == 2  # type: ignore[arg-type]

@@ -98,7 +98,12 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
     sees the legs where they are: eval seed 132702, a worker turning to load, her point 0.44 m
     nearer in three ticks; her own return, 0.51 m from her track's point and 0.08 m from her
     detected body, was taken for a bystander 2.1 m ahead and cut the robot from 0.44 to 0.2 m/s
-    in a tick."""
+    in a tick. A return near a remembered place (a track not in view) likewise merges into it
+    only while that place is no farther from the robot than the return: the ring sees him now, the
+    memory guesses, and the governor keeps clear of the nearer. Merged always, the return stood in
+    for him only once his memory ran out (``SAFETY_MEMORY`` after his last detection), 0.1 m
+    nearer than the place remembered, and the braking envelope cut the robot past its limit
+    (behaviour tune seed 88, a bystander beside the robot's front, out of the camera's view)."""
     seen = {p.track_id for p in people}
     nearby: list[tuple[float, float]] = []
     for tr in tracker.confirmed():
@@ -112,7 +117,8 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
             nearby.append((float(x), float(y)))
     if not ring:
         return nearby
-    known = [(p.x, p.y) for p in people] + nearby
+    known = [(p.x, p.y) for p in people]
+    kept = list(nearby)  # remembered places: a return merges into one only if it is no farther than it
     bodies: list[tuple[float, float, float]] = []  # a body detected this tick (x, y) and its track's range [m]
     for p in people:
         tr = tracker.tracks.get(p.track_id)
@@ -120,9 +126,10 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
             ax, ay = world_to_robot(tr.anchor, pose)
             bodies.append((float(ax), float(ay), math.hypot(p.x, p.y)))
     for x, y in ring:
-        near_body = any(math.hypot(x - bx, y - by) <= RING_MERGE and kept <= math.hypot(x, y)
-                        for bx, by, kept in bodies)  # fmt: skip
-        if not near_body and all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
+        r = math.hypot(x, y)
+        near_body = any(math.hypot(x - bx, y - by) <= RING_MERGE and rng <= r for bx, by, rng in bodies)
+        near_kept = any(math.hypot(x - kx, y - ky) <= RING_MERGE and math.hypot(kx, ky) <= r for kx, ky in kept)
+        if not (near_body or near_kept) and all(math.hypot(x - kx, y - ky) > RING_MERGE for kx, ky in known):
             nearby.append((x, y))
             known.append((x, y))
     return nearby
