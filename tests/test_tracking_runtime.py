@@ -3,6 +3,8 @@ predictor cannot bridge a long one (seed 001 Eq 1-2 wired through PersonTracker)
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -100,3 +102,44 @@ def test_the_coasting_ceiling_brakes_to_a_stand_by_the_tick_of_the_loss() -> Non
             v = max(v - 0.08, 0.0)
             assert v <= coast_ceiling(left - t, 0.1, 0.8) + 1e-9, left  # the ramp keeps under the ceiling
         assert v <= 0.08 + 1e-9, left  # the last fresh tick: the stop on the loss is one step
+
+
+
+# ana walks on behind a hedge that hides all of her: undetected, she leaves the people in view
+# (SEEN_RECENTLY) before the fuser's bridge runs out.
+HEDGE = WEEDS.replace("height: 1.1", "height: 2.5")
+
+
+def _speeds_round_leaving(plan: bool) -> tuple[list[float], int]:
+    """Governed speeds [m/s] of HEDGE and the tick on which ana left the people in view."""
+    from agribot.stack.glue import SEEN_RECENTLY
+
+    runner = MissionRunner(parse_mission(HEDGE + f"smoothing: {{plan_target_loss: {str(plan).lower()}}}\n"))
+    speeds, gone = [], None
+    for k in range(round(14 / 0.1)):
+        t = runner.sim.t
+        speeds.append(runner.tick().v)
+        locked = runner.reader.locked_id
+        tr = runner.tracker.tracks.get(locked) if locked is not None else None
+        if gone is None and t > 8.0 and tr is not None and t - tr.last_seen > SEEN_RECENTLY:
+            gone = k
+    assert gone is not None
+    return speeds, gone
+
+
+def test_the_robot_brakes_within_the_limit_as_she_leaves_the_people_in_view() -> None:
+    """Behaviour eval seed 134544: undetected, the followed worker leaves the people in view 0.5 s
+    after her last detection while her bridged point is still 0.5 s from lost; her gap then becomes
+    a bystander's (a lower near-people cap, no loading approach). The plan brakes to that by the
+    tick she leaves; without it the ceiling fell past the acceleration limit in one tick."""
+    limit = 0.1 * parse_mission(HEDGE).robot.max_accel + 1e-6  # [m/s] per tick
+
+    def steps(speeds: list[float], gone: int) -> float:
+        window = speeds[gone - 10:gone + 10]
+        return max(abs(b - a) for a, b in itertools.pairwise(window))
+
+    planned, gone = _speeds_round_leaving(plan=True)
+    assert max(abs(v) for v in planned[gone - 10:gone]) > 0.4  # following at speed when she went
+    assert steps(planned, gone) <= limit
+    unplanned, gone = _speeds_round_leaving(plan=False)
+    assert steps(unplanned, gone) > limit

@@ -36,6 +36,7 @@ from agribot.recognisers.base import Estimate, Recogniser, RecogniserContext, bu
 from agribot.stack.config import StackConfig
 from agribot.stack.events import EventLog, NameOf
 from agribot.stack.glue import (
+    SEEN_RECENTLY,
     RecedingAllowance,
     drive,
     follow_lock_owner,
@@ -431,10 +432,12 @@ class RobotStack:
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
         gaps, held = self._hold_standoff(gaps, dt)
         loss = self._loss_ceiling(mode, locked, t, dt)
-        ahead = min(self.governor.speed_limit(1.0, gaps, *self._plan), loss, held)
-        back = min(self.governor.speed_limit(-1.0, gaps, *self._plan), loss, held)
+        leave_ahead, leave_back = self._leaving_ceilings(mode, locked, pose, t, dt)
+        ahead = min(self.governor.speed_limit(1.0, gaps, *self._plan), loss, held, leave_ahead)
+        back = min(self.governor.speed_limit(-1.0, gaps, *self._plan), loss, held, leave_back)
         v, w = self.smoother.smooth(v, w, dt, ceiling=ahead, reverse_ceiling=back)
-        cut = self.ceiling_cut(v, gaps, loss, held) if self.smoother.cut else ""
+        leave = leave_ahead if v >= 0.0 else leave_back
+        cut = self.ceiling_cut(v, gaps, min(loss, leave), held) if self.smoother.cut else ""
         self._last_gaps = gaps
         follow_lock_owner(self.identity, locked_before, locked, decisions, t)
         lost = mode_spec(mode).follows_locked_worker and not self.tracker.target_ok(locked, t)
@@ -491,13 +494,40 @@ class RobotStack:
             return math.inf
         return coast_ceiling(self.tracker.time_to_lost(locked, t), dt, c.smoothing.decel_limit(c.robot.max_accel))
 
+    def _leaving_ceilings(self, mode: Mode, locked: int | None, pose: PoseEstimate, t: float,
+                          dt: float) -> tuple[float, float]:  # fmt: skip
+        """Speed ceilings [m/s] ahead and in reverse while the followed worker is undetected but
+        still among the people in view: by the tick she leaves them (``SEEN_RECENTLY`` after her
+        last detection, :func:`~agribot.stack.glue.people_in_view`; planned a tick early, so float
+        rounding of the boundary cannot make it late) her gap becomes a bystander's where her track
+        is (no followed worker's near-people cap, no loading approach), and the ceilings fall at the
+        deceleration limit (:func:`coast_ceiling`) to what the governor allows for that bystander.
+        Without it the change came in one tick: a crouching worker hidden below the camera 0.9 m
+        ahead, her point still bridged, stopped the robot from 0.14 m/s (behaviour eval seed
+        134544). ``inf`` while she is detected, once she has left, in modes that do not follow her,
+        or with the plan (``Smoothing.plan_target_loss``) off."""
+        c = self.config
+        her = self.tracker.tracks.get(locked) if locked is not None else None
+        if (her is None or her.last_seen >= t or not c.smoothing.plan_target_loss
+                or not mode_spec(mode).follows_locked_worker):  # fmt: skip
+            return math.inf, math.inf
+        left = SEEN_RECENTLY - (t - her.last_seen) - 1e-6
+        if left < 0.0:
+            return math.inf, math.inf
+        x, y = world_to_robot(her.position, pose)
+        plain = [PersonGap(float(x), float(y))]
+        ramp = coast_ceiling(left, dt, c.smoothing.decel_limit(c.robot.max_accel)) - 1e-9
+        return (ramp + self.governor.speed_limit(1.0, plain, *self._plan),
+                ramp + self.governor.speed_limit(-1.0, plain, *self._plan))
+
     def ceiling_cut(self, v: float, gaps: list[PersonGap], loss: float = math.inf, held: float = math.inf) -> str:
         """Which governor ceiling cut the smoothed speed ``v`` [m/s] this tick, for the ride
         figures: "ceiling: near-people cap" or "ceiling: braking envelope", with ", someone newly
         inside the near radius" when more people are inside it than last tick, else ", someone
         newly seen" when more people are seen at all (a person first seen close -- out of the
         camera's side, from behind a crop -- whose cap holds at once: nothing could plan for
-        her); "ceiling: target coasting" when ``loss`` (:meth:`_loss_ceiling`) was the lower one,
+        her); "ceiling: target coasting" when ``loss`` (:meth:`_loss_ceiling`,
+        :meth:`_leaving_ceilings`) was the lower one,
         "ceiling: loading approach ended" when ``held`` (:meth:`_hold_standoff`) was. Run only on a cut."""
         limit, rule = self.governor.limiting(v if v != 0.0 else 1.0, gaps, *self._plan)
         if min(loss, held) < limit:
