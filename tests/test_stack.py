@@ -3,6 +3,7 @@ on sensor frames, one tree state per stack."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -205,3 +206,29 @@ def test_a_safety_ring_return_nearer_than_a_remembered_place_is_kept() -> None:
     assert remembered_people(tracker, pose, 10.0, [], (nearer,), exclude=1)[-1] == nearer  # type: ignore[arg-type]
     beyond = (1.0, 1.05)
     assert len(remembered_people(tracker, pose, 10.0, [], (beyond,), exclude=1)) == 2  # type: ignore[arg-type]
+
+
+def test_the_followed_workers_allowance_falls_no_faster_than_the_robot_can_brake_to_her_cap() -> None:
+    """Eval seed 135198: her receding allowance fell at its own rate while the cap's profile fell
+    with the closing gap too, cutting the robot from 0.78 to 0.63 m/s in a tick. The least allowance
+    whose cap is still the speed one tick of braking reaches, by hand (near radius 1.5 m, follow
+    cap 0.5 m/s, profile 0.72 m/s²): 1.0 m/s braked to at 2.0 m needs sqrt(1 - 2·0.72·0.5) = 0.529
+    m/s of cap, an allowance of 0.029; inside the radius the cap is flat; a cap already above the
+    floor needs none."""
+    from agribot.config.robot import Safety
+    from agribot.control.safety import near_cap
+    from agribot.stack.glue import RecedingAllowance, brakeable_allowance
+
+    s = Safety()
+    assert brakeable_allowance(2.0, 1.0, s, 0.72) == pytest.approx(math.sqrt(1.0 - 0.72) - 0.5)
+    assert brakeable_allowance(1.0, 0.7, s, 0.72) == pytest.approx(0.2)
+    assert brakeable_allowance(2.0, 0.9, s, 0.72) == 0.0  # sqrt(0.81 - 0.72) = 0.3 < 0.5
+    assert brakeable_allowance(2.0, 0.0, s, 0.72) == 0.0
+    assert brakeable_allowance(math.nan, 1.0, s, 0.72) == 0.0
+    for gap, floor in ((1.7, 0.70), (2.4, 1.1), (3.0, 1.2), (0.8, 0.6)):
+        allow = brakeable_allowance(gap, floor, s, 0.72)
+        assert near_cap(gap, s.near_radius, s.follow_near_speed + allow, 0.72) >= floor - 1e-9
+    held = RecedingAllowance(0.72, 0.1)
+    assert held.at_least(0.029) == pytest.approx(0.1)  # never lowered
+    assert held.at_least(0.3) == pytest.approx(0.3)
+    assert held.at_least(math.nan) == pytest.approx(0.3)

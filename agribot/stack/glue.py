@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agribot.config.robot import Safety
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
 from agribot.control.safety import PersonGap
@@ -174,6 +175,29 @@ class RecedingAllowance:
         radial = max(radial, 0.0)
         self.value = radial if radial >= self.value else max(radial, self.value - self.decel * max(dt, 0.0))
         return self.value
+
+    def at_least(self, minimum: float) -> float:
+        """The allowance [m/s] raised to ``minimum`` (while falling: see :func:`brakeable_allowance`)."""
+        if math.isfinite(minimum) and minimum > self.value:
+            self.value = minimum
+        return self.value
+
+
+def brakeable_allowance(gap: float, floor: float, s: Safety, decel: float) -> float:
+    """The least receding allowance [m/s] whose near-people cap for the followed worker at outline
+    ``gap`` [m] (:func:`agribot.control.safety.near_cap` on ``follow_near_speed`` plus the allowance,
+    profile at ``decel`` [m/s²]) is still ``floor`` [m/s], the speed the robot comes down to braking
+    one tick at its limit; 0 when the cap without it already is.
+
+    Her allowance falls at its own deceleration while the cap's profile falls with the closing gap
+    as well, so a robot riding the profile towards a worker who stops was cut past its limit (0.78
+    to 0.63 m/s in a tick, behaviour eval seed 135198, her loading approach from 2.4 m). Held at
+    this, the release is braked rather than cut; the braking envelope keeps her gap meanwhile."""
+    if floor <= 0.0 or not (math.isfinite(gap) and math.isfinite(floor)):
+        return 0.0
+    room = gap - s.near_radius
+    need = floor if room < 0.0 else math.sqrt(max(floor * floor - 2.0 * decel * room, 0.0))
+    return max(need - s.follow_near_speed, 0.0)
 
 
 def drive(goal: Goal, follow: FollowController, path: PathTracker, pose: PoseEstimate, dt: float,

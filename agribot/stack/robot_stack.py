@@ -16,7 +16,7 @@ from agribot.commands import CommandGateFilter
 from agribot.config.robot import Camera
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, outline_distance
+from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, moving_away, outline_distance
 from agribot.control.smoother import VelocitySmoother, coast_ceiling
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
 from agribot.core.geodesy import LocalFrame
@@ -38,6 +38,7 @@ from agribot.stack.events import EventLog, NameOf
 from agribot.stack.glue import (
     SEEN_RECENTLY,
     RecedingAllowance,
+    brakeable_allowance,
     drive,
     follow_lock_owner,
     heading_aligned,
@@ -429,6 +430,8 @@ class RobotStack:
         locked = reader.locked_id
         followed = next((p for p in people if p.track_id == locked), None)
         receding = self._receding.update(followed.radial_speed if followed is not None else None, dt)
+        if followed is not None and mode_spec(mode).gaps == "following":
+            receding = self._receding.at_least(self._brakeable_allowance(followed, dt))
         gaps = person_gaps(people, nearby, mode, locked, snap.locked_activity, receding)
         gaps, held = self._hold_standoff(gaps, dt)
         loss = self._loss_ceiling(mode, locked, t, dt)
@@ -493,6 +496,20 @@ class RobotStack:
         if not c.smoothing.plan_target_loss or not mode_spec(mode).follows_locked_worker:
             return math.inf
         return coast_ceiling(self.tracker.time_to_lost(locked, t), dt, c.smoothing.decel_limit(c.robot.max_accel))
+
+    def _brakeable_allowance(self, her: Person, dt: float) -> float:
+        """The least receding allowance [m/s] for the followed worker ``her`` whose near-people cap
+        the robot, driving towards her, can still brake to at its deceleration limit this tick
+        (:func:`~agribot.stack.glue.brakeable_allowance`, with the smoother's plan: its deceleration
+        share and gap margin); 0 while not driving towards her."""
+        c = self.config
+        v = self.smoother.v
+        if v * her.x <= 0.0 or moving_away(v, her.x, c.robot.length):
+            return 0.0
+        floor = abs(v) - c.smoothing.decel_limit(c.robot.max_accel) * dt
+        gap = outline_distance(her.x, her.y, c.robot.length, c.robot.width) - max(c.smoothing.plan_gap_margin, 0.0)
+        decel = min(max(c.smoothing.plan_decel_share, 1e-3), 1.0) * c.robot.max_accel  # profile_decel, followed
+        return brakeable_allowance(gap, floor, c.safety, decel)
 
     def _leaving_ceilings(self, mode: Mode, locked: int | None, pose: PoseEstimate, t: float,
                           dt: float) -> tuple[float, float]:  # fmt: skip
