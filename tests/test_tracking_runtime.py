@@ -4,6 +4,7 @@ predictor cannot bridge a long one (seed 001 Eq 1-2 wired through PersonTracker)
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -59,18 +60,25 @@ def test_long_lower_body_occlusion_loses_the_target_and_the_robot_stops() -> Non
     assert max(speeds_after) < 0.05  # stopped
 
 
-def _speeds_round_the_loss(plan: bool) -> tuple[list[float], int]:
-    """Governed speeds [m/s] of WEEDS and the tick on which the target was first lost."""
-    runner = MissionRunner(parse_mission(WEEDS + f"smoothing: {{plan_target_loss: {str(plan).lower()}}}\n"))
-    speeds, lost_at = [], None
-    for k in range(round(24 / 0.1)):
+def _speeds_round(mission: str, plan: bool, event: Callable[[MissionRunner, int, float], bool],
+                  duration: float = 24.0) -> tuple[list[float], int]:  # fmt: skip
+    """Governed speeds [m/s] of ``mission`` with ``plan_target_loss`` set to ``plan``, and the first
+    tick after 8 s on which ``event(runner, locked, t)`` holds for the locked worker."""
+    runner = MissionRunner(parse_mission(mission + f"smoothing: {{plan_target_loss: {str(plan).lower()}}}\n"))
+    speeds, at = [], None
+    for k in range(round(duration / 0.1)):
         t = runner.sim.t
         speeds.append(runner.tick().v)
         locked = runner.reader.locked_id
-        if lost_at is None and t > 8.0 and locked is not None and not runner.tracker.target_ok(locked, t):
-            lost_at = k
-    assert lost_at is not None
-    return speeds, lost_at
+        if at is None and t > 8.0 and locked is not None and event(runner, locked, t):
+            at = k
+    assert at is not None
+    return speeds, at
+
+
+def _speeds_round_the_loss(plan: bool) -> tuple[list[float], int]:
+    """Governed speeds [m/s] of WEEDS and the tick on which the target was first lost."""
+    return _speeds_round(WEEDS, plan, lambda runner, locked, t: not runner.tracker.target_ok(locked, t))
 
 
 def test_the_robot_slows_while_her_point_is_bridged_and_stops_on_the_loss_within_the_limit() -> None:
@@ -114,17 +122,11 @@ def _speeds_round_leaving(plan: bool) -> tuple[list[float], int]:
     """Governed speeds [m/s] of HEDGE and the tick on which ana left the people in view."""
     from agribot.stack.glue import SEEN_RECENTLY
 
-    runner = MissionRunner(parse_mission(HEDGE + f"smoothing: {{plan_target_loss: {str(plan).lower()}}}\n"))
-    speeds, gone = [], None
-    for k in range(round(14 / 0.1)):
-        t = runner.sim.t
-        speeds.append(runner.tick().v)
-        locked = runner.reader.locked_id
-        tr = runner.tracker.tracks.get(locked) if locked is not None else None
-        if gone is None and t > 8.0 and tr is not None and t - tr.last_seen > SEEN_RECENTLY:
-            gone = k
-    assert gone is not None
-    return speeds, gone
+    def gone(runner: MissionRunner, locked: int, t: float) -> bool:
+        tr = runner.tracker.tracks.get(locked)
+        return tr is not None and t - tr.last_seen > SEEN_RECENTLY
+
+    return _speeds_round(HEDGE, plan, gone, duration=14.0)
 
 
 def test_the_robot_brakes_within_the_limit_as_she_leaves_the_people_in_view() -> None:
