@@ -123,7 +123,12 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "0-119; 121206 replayed); eval seeds 132710-135009 were reported on (this code), then the split of "
             "134673 and the ticks moving away of 133860, 134292 and 134658 looked into (no back-off for the first goal "
             "after her track is found again followed, chosen on tune seeds 0-179 of the harvest family); eval seeds "
-            "135010-135549 were reported on (this code); eval seeds from 135550 were never used")  # fmt: skip
+            "135010-135549 were reported on, then their steps beyond the acceleration limit (135198, 135376, "
+            "135430) and those of 132710-135009 (133698, 134268, 134544) looked into (the tracker's gate restart, "
+            "the stale hip beside the seen one, a ring return near a remembered place from tune seed 88, the "
+            "ceilings as she leaves the people in view, the brakeable allowance followed, each checked on tune "
+            "seeds 0-119); eval seeds 135550-136089 were reported on (this code); eval seeds from 136090 were "
+            "never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
