@@ -16,7 +16,14 @@ from agribot.commands import CommandGateFilter
 from agribot.config.robot import Camera
 from agribot.control.follow import FollowController
 from agribot.control.path import PathTracker
-from agribot.control.safety import PersonGap, SafeCommand, SafetyGovernor, moving_away, outline_distance
+from agribot.control.safety import (
+    PersonGap,
+    SafeCommand,
+    SafetyGovernor,
+    moving_away,
+    outline_distance,
+    profile_decel,
+)
 from agribot.control.smoother import VelocitySmoother, coast_ceiling
 from agribot.core.contracts import CommandEvent, Decision, Goal, Person, Snapshot
 from agribot.core.geodesy import LocalFrame
@@ -508,8 +515,9 @@ class RobotStack:
             return 0.0
         floor = abs(v) - c.smoothing.decel_limit(c.robot.max_accel) * dt
         gap = outline_distance(her.x, her.y, c.robot.length, c.robot.width) - max(c.smoothing.plan_gap_margin, 0.0)
-        decel = min(max(c.smoothing.plan_decel_share, 1e-3), 1.0) * c.robot.max_accel  # profile_decel, followed
-        return brakeable_allowance(gap, floor, c.safety, decel)
+        her_gap = PersonGap(her.x, her.y, followed=True)
+        share = min(max(c.smoothing.plan_decel_share, 1e-3), 1.0)  # as SafetyGovernor.limiting plans it
+        return brakeable_allowance(gap, floor, c.safety, share * profile_decel(her_gap, c.robot.max_accel))
 
     def _leaving_ceilings(self, mode: Mode, locked: int | None, pose: PoseEstimate, t: float,
                           dt: float) -> tuple[float, float]:  # fmt: skip
