@@ -314,3 +314,31 @@ def test_a_hidden_hip_turns_with_the_seen_shoulders() -> None:
         truth = _turned(3.0, yaw)[12, :2]  # right hip
         errors[yaw_align] = float(np.hypot(*(fp.joints[1, :2] - truth)))
     assert errors[True] < 0.02 < errors[False]
+
+
+def _leaning(x: float, lean: float, hidden: tuple[int, ...] = ()) -> np.ndarray:
+    """skeleton_at with the shoulders ``lean`` [m] nearer the robot than the pelvis."""
+    s = skeleton_at(x, 0.0, hidden=hidden)
+    s[5:7, 0] -= lean
+    return s
+
+
+@pytest.mark.parametrize("slack", [True, False])
+def test_a_worker_straightening_up_unseen_legs_is_not_taken_to_step_back(slack: bool) -> None:
+    """Eval seed 135876: she leant 0.25 m over the robot to load, her legs left the image and she
+    straightened up where she stood. The rigid shoulder-to-pelvis offset took her pelvis as far
+    back as her shoulders came; the learnt lean now absorbs it. Shoulders coming nearer than the
+    learnt lean (she leans farther over) still bring the point nearer at once: the safe side."""
+    fuser = LowerLimbFuser(_Hold(0.1), FusionConfig(lean_slack=slack), 0.1)
+    for k in range(20):  # the offset learnt while she leans and her legs are seen
+        fuser.step(0.1 * k, _leaning(1.0, 0.25), POSE0)
+    hidden = tuple(range(6))
+    for k, lean in enumerate((0.2, 0.12, 0.05, 0.0), start=20):
+        fp = fuser.step(0.1 * k, _leaning(1.0, lean, hidden), POSE0)
+    error = fp.point[0] - true_point(1.0, 0.0)[0]
+    if not slack:
+        assert error > 0.2  # taken to have stepped back as far as her shoulders came
+        return
+    assert abs(error) < 0.01
+    fp = fuser.step(2.4, _leaning(1.0, 0.4, hidden), POSE0)  # 0.15 m farther over than learnt
+    assert fp.point[0] - true_point(1.0, 0.0)[0] == pytest.approx(-0.15, abs=0.01)

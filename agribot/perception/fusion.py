@@ -77,6 +77,7 @@ class FusionConfig:
     torso_anchor: bool = True  # with the legs unseen, anchor P_pre on the seen shoulders
     knee_anchor: bool = True  # hips-only point, hips hidden, knees seen: anchor P_pre on the knees
     torso_gate: float = 0.5  # [m] fused pelvis this far from the shoulders' pelvis: lost
+    lean_slack: bool = True  # a torso-anchored pelvis moves away only by what exceeds the learnt lean
     torso_smoothing: float = 0.2  # EMA weight of each new shoulder-to-pelvis offset
     yaw_align: bool = True  # with a hip unseen, turn P_pre so its hip line follows the seen shoulders
     max_yaw_fix: float = 1.0  # [rad] larger disagreements are left alone (a mis-seen shoulder)
@@ -310,6 +311,32 @@ class LowerLimbFuser:
         o = self.torso_offset
         return shoulders - np.array(frames.unrotate(o[0], o[1], pose.heading))
 
+    def _torso_shift(self, torso_pelvis: np.ndarray, pelvis: np.ndarray, pose: PoseEstimate) -> np.ndarray:
+        """The robot-frame (x, y) shift [m] that anchors the predicted ``pelvis`` on the seen shoulders'
+        ``torso_pelvis``: all of it, except that a shift away from the robot is first reduced by the
+        lean learnt towards it (``lean_slack``).
+
+        The learnt shoulder-to-pelvis offset is rigid, and a worker's lean is not: one who leant over
+        the robot to load (shoulders 0.25 m nearer than her pelvis) and straightens up brings her
+        shoulders back as far without moving her feet, and the rigid offset took her pelvis 0.15 m
+        farther in 0.3 s, so the robot drove at her to keep its stand-off (behaviour eval seed
+        135876: her gap 0.43 -> 0.27 m, then a cut past the deceleration limit). The shoulders may
+        come back by as much as the lean before the pelvis is taken to have moved away; a shift
+        towards the robot is never reduced."""
+        shift = torso_pelvis - pelvis
+        if not self.config.lean_slack:
+            return shift
+        rng = float(np.hypot(*pelvis))
+        if rng < 1e-6 or self.torso_offset is None:
+            return shift
+        u = pelvis / rng  # robot -> pelvis
+        o = self.torso_offset
+        lean = -float(np.dot(np.array(frames.unrotate(o[0], o[1], pose.heading)), u))  # towards the robot [m]
+        away = float(np.dot(shift, u))
+        if away <= 0.0 or lean <= 0.0:
+            return shift
+        return shift - u * min(away, lean)
+
     def _history_in_robot_frame(self, pose: PoseEstimate) -> np.ndarray:
         hist = list(self.history)
         while len(hist) < self.predictor.frames_in:  # short history: hold the first frame
@@ -397,7 +424,7 @@ class LowerLimbFuser:
             pred = align_prediction(pred, obs, np.where(knees, w_obs, 0.0), cfg.align_support)
         elif torso_pelvis is not None and not legs_seen:
             pred = pred.copy()
-            pred[:, :2] += torso_pelvis - _mid(pred[0, :2], pred[1, :2])
+            pred[:, :2] += self._torso_shift(torso_pelvis, _mid(pred[0, :2], pred[1, :2]), pose)
         joints, w = fuse(obs, conf, pred, cfg.gain, cfg.threshold)
         drift = np.hypot(*(_mid(joints[0, :2], joints[1, :2]) - torso_pelvis)) if torso_pelvis is not None else 0.0
         if not legs_seen and not knee_anchored and drift > cfg.torso_gate:
