@@ -22,8 +22,9 @@ that its hip line keeps the seen shoulder line's yaw (less the offset learnt whi
 seen): a hidden hip then follows the body's turn instead of the extrapolated one. When no leg
 joint is seen but the shoulders are, with ``torso_anchor`` the pelvis is
 expected where the seen shoulders put it (their mid-point minus
-the shoulder-to-pelvis offset learnt while both were seen), the prediction is translated there,
-and a fused pelvis further than ``torso_gate`` from it counts as lost: the legs' prediction
+the shoulder-to-pelvis offset learnt while both were seen), the prediction is translated there
+(with ``lean_slack``, a move away from the robot less the lean that offset holds towards it: a
+worker straightening up from leaning over the robot has not stepped back), and a fused pelvis further than ``torso_gate`` from it counts as lost: the legs' prediction
 has drifted from the person who is plainly still there. The merged pose is pushed into a ring
 buffer and is the history of the next prediction, so the pose is carried through occlusion.
 
