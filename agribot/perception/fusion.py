@@ -24,8 +24,9 @@ joint is seen but the shoulders are, with ``torso_anchor`` the pelvis is
 expected where the seen shoulders put it (their mid-point minus
 the shoulder-to-pelvis offset learnt while both were seen), the prediction is translated there
 (with ``lean_slack``, a move away from the robot less the lean that offset holds towards it: a
-worker straightening up from leaning over the robot has not stepped back), and a fused pelvis further than ``torso_gate`` from it counts as lost: the legs' prediction
-has drifted from the person who is plainly still there. The merged pose is pushed into a ring
+worker straightening up from leaning over the robot has not stepped back), and a fused pelvis
+further than ``torso_gate`` from it counts as lost: the legs' prediction has drifted from the
+person who is plainly still there. The merged pose is pushed into a ring
 buffer and is the history of the next prediction, so the pose is carried through occlusion.
 
 The ring buffer holds world-frame frames (x, y, z, ω) so that the robot's own motion is not
