@@ -70,3 +70,40 @@ def test_cross_subject_streams_the_held_out_subject_through_its_own_fold(tmp_pat
     assert fold.meta["held_out_subject"] == 5 and fold.meta["real_train_subjects"] == [1, 2, 3, 4]
     assert fold.meta["streaming"] == load_model(DEFAULT_WEIGHTS).meta["streaming"]  # streamed as the shipped
     assert "never saw" in capsys.readouterr().out
+
+
+def test_real_folds_must_all_be_there(tmp_path) -> None:
+    from models.gesture.train import load_folds
+
+    with pytest.raises(FileNotFoundError, match=r"fold_s1\.pt"):
+        load_folds(tmp_path)
+
+
+@pytest.mark.skipif(not available(), reason=f"real data folder {data_root()} not found")
+def test_calibration_reads_each_subjects_real_clips_through_its_own_fold() -> None:
+    """``--real-folds``: subject s's clips are classified by the network trained without them."""
+    import numpy as np
+
+    from models.gesture.calibrate import calibration_sequences, real_sequences
+
+    model = load_model(DEFAULT_WEIGHTS)
+    walking = model.classes.index("walking")
+
+    class Walker:  # a fold that reads every readable window as walking
+        classes = model.classes
+
+        def streaming(self):
+            return self
+
+        def many(self, features):
+            return np.tile(np.eye(len(model.classes))[walking], (len(features), 1))
+
+    seqs = calibration_sequences(model, 0, 4, streams=0, clips=0, real_folds={1: Walker(), 2: model})
+    n1 = len(real_sequences(model.streaming(), model.classes, subjects=(1,)))
+    plain = real_sequences(model.streaming(), model.classes, subjects=(2,))
+    assert len(seqs) == n1 + len(plain) and all(s.real for s in seqs)
+    for s in seqs[:n1]:  # subject 1 through the walker
+        read = np.isfinite(s.probs).all(axis=1) & ~s.overhead
+        assert read.any() and (s.probs[read].argmax(axis=1) == walking).all()
+    for a, b in zip(seqs[n1:], plain, strict=True):  # subject 2 through the weights themselves
+        np.testing.assert_array_equal(a.probs, b.probs)

@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -157,8 +157,14 @@ def _windows(clf: StreamingClassifier, classes: Sequence[str], frames: np.ndarra
 
 def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
                           seconds: float = SECONDS, clips: int = 40,
-                          real_root: str | os.PathLike[str] | None = None) -> list[Recorded]:  # fmt: skip
-    """The calibration streams and clips (training subjects only, synthetic and real), classified once."""
+                          real_root: str | os.PathLike[str] | None = None,
+                          real_folds: Mapping[int, GestureModel] | None = None) -> list[Recorded]:  # fmt: skip
+    """The calibration streams and clips (training subjects only, synthetic and real), classified once.
+
+    ``real_folds``: training subject -> a network trained with the same recipe without that
+    subject's real clips (:func:`models.gesture.train.train_folds`); each subject's real clips
+    are then classified by its own fold, so the real figures are those of people the network
+    never saw (:mod:`models.gesture.crossfit`) instead of those it was trained on."""
     stream = SPLIT_STREAMS["train"]
     subjects = [sample_subject(np.random.default_rng([seed, stream, 0, i])) for i in range(n_subjects)]
     clf, classes = model.streaming(), model.classes
@@ -177,7 +183,13 @@ def calibration_sequences(model: GestureModel, seed: int, n_subjects: int, strea
             frames, onset = command_attempt(label, np.random.default_rng([seed, stream, 7, ci, k]), subjects,
                                             ATTEMPT_HOLD_S)  # fmt: skip
             out.append(_windows(clf, classes, frames, label, onset, hidden))
-    return out + real_sequences(clf, classes, real_root, hidden_low=hidden)
+    if real_folds is None:
+        return out + real_sequences(clf, classes, real_root, hidden_low=hidden)
+    for subject, fold in sorted(real_folds.items()):
+        if tuple(fold.classes) != tuple(classes):
+            raise ValueError(f"fold of s{subject} has classes {fold.classes}, the weights {classes}")
+        out += real_sequences(fold.streaming(), classes, real_root, (subject,), hidden_low=hidden)
+    return out
 
 
 def real_sequences(clf: StreamingClassifier, classes: Sequence[str],
@@ -304,10 +316,12 @@ def _fewest_false(points: list[dict[str, Any]], floor: float, key: Callable[[dic
 
 def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = STREAMS_PER_KIND,
               seconds: float = SECONDS, clips: int = 40,
-              real_root: str | os.PathLike[str] | None = None) -> dict[str, object]:  # fmt: skip
+              real_root: str | os.PathLike[str] | None = None,
+              real_folds: Mapping[int, GestureModel] | None = None) -> dict[str, object]:  # fmt: skip
     """Choose ``far_m``/``far_agree``/``margin``, then ``very_far_m``/``very_far_agree``
-    (module docstring); returns them with the grids' scores, ready for ``meta["streaming"]``."""
-    seqs = calibration_sequences(model, seed, n_subjects, streams, seconds, clips, real_root)
+    (module docstring); returns them with the grids' scores, ready for ``meta["streaming"]``.
+    ``real_folds``: the real clips through the subject-wise folds (:func:`calibration_sequences`)."""
+    seqs = calibration_sequences(model, seed, n_subjects, streams, seconds, clips, real_root, real_folds)
     classes = model.classes
     plain = score(seqs, classes, FarHysteresis(math.inf, AGREE))
     grid = [_point(seqs, classes, FarHysteresis(far_m, k, margin))
@@ -337,6 +351,7 @@ def calibrate(model: GestureModel, seed: int, n_subjects: int, streams: int = ST
         "swing_amplitude": best["swing_amplitude"], "agree_share": best["agree_share"],
         "swing_elbow": best["swing_elbow"],
         "calibration": {"seed": seed, "streams_per_kind": streams, "seconds": seconds, "clips_per_class": clips,
+                        "real_through_folds": sorted(real_folds) if real_folds is not None else None,
                         "detection_budget": DETECTION_BUDGET, "very_far_budget": VERY_FAR_BUDGET,
                         "swing_budget": SWING_BUDGET,
                         "plain": _rounded(plain), "stage1": stage1, "stage2": stage2, "stage3": stage3,

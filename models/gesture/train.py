@@ -198,6 +198,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--folds-dir", type=Path, default=None,
                    help="with --cross-subject: keep the fold weights here (default: a temporary folder)")
     p.add_argument("--json", type=Path, default=None, help="with --cross-subject: write the figures here")
+    p.add_argument("--real-folds", type=Path, default=None, metavar="DIR",
+                   help="calibrate the real clips through subject-wise folds (DIR/fold_s<N>.pt for s1-s5, from "
+                        "--cross-subject --folds-dir DIR with the same recipe): real figures of people the network "
+                        "never saw instead of the ones it was trained on")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -230,7 +234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         model = load_model(args.out)
         meta = model.meta
         if args.calibrate_only:
-            meta = _calibrate(args.out, argv)
+            meta = _calibrate(args.out, argv, args.real_folds)
         metrics = {} if args.no_eval else card_metrics(args.out, seed=int(meta["seed"]), minutes=CARD_MINUTES)
         write_card(args.out.with_suffix(".md"), meta, load_model(args.out).classes, metrics)
         print(f"wrote {args.out.with_suffix('.md')}")
@@ -281,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"best epoch {result.best_epoch}/{len(result.history)}: val_loss {hist['val_loss']:.4f} "
           f"val_acc {hist['val_acc']:.4f}; wrote {args.out}")  # fmt: skip
     if not args.no_calibrate:
-        meta = _calibrate(args.out, argv)
+        meta = _calibrate(args.out, argv, args.real_folds)
     metrics: dict[str, object] = {}
     if not args.no_eval:
         from models.gesture.evaluate import card_metrics
@@ -465,15 +469,31 @@ def reproducing_command(argv: Sequence[str] | None) -> str:
     return " ".join(["agribot train gesture", *out])
 
 
-def _calibrate(out: Path, argv: Sequence[str] | None) -> dict:
-    """Calibrate the streaming hysteresis of the weights at ``out`` on training subjects; store
-    it in their ``meta["streaming"]``; returns the new meta."""
+def load_folds(folder: Path) -> dict:
+    """The subject-wise folds ``folder/fold_s<N>.pt`` of every training subject (subject -> model);
+    :class:`FileNotFoundError` naming the missing ones."""
+    from models.gesture.lstm import load_model
+    from models.gesture.real import TRAIN_SUBJECTS
+
+    paths = {s: folder / f"fold_s{s}.pt" for s in TRAIN_SUBJECTS}
+    missing = [str(p) for p in paths.values() if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"--real-folds: no fold weights {', '.join(missing)} (make them with agribot "
+                                f"train gesture --cross-subject --folds-dir {folder} and this recipe)")  # fmt: skip
+    return {s: load_model(p) for s, p in paths.items()}
+
+
+def _calibrate(out: Path, argv: Sequence[str] | None, real_folds: Path | None = None) -> dict:
+    """Calibrate the streaming hysteresis of the weights at ``out`` on training subjects (the real
+    clips through ``real_folds``' subject-wise folds, if given); store it in their
+    ``meta["streaming"]``; returns the new meta."""
     from models.gesture.calibrate import calibrate
     from models.gesture.lstm import load_model
 
     t0 = time.perf_counter()
+    folds = load_folds(real_folds) if real_folds is not None else None
     model = load_model(out)  # as the recogniser will read it (float32 statistics): --calibrate-only gives the same
-    streaming = calibrate(model, int(model.meta["seed"]), int(model.meta["config"]["subjects"]))
+    streaming = calibrate(model, int(model.meta["seed"]), int(model.meta["config"]["subjects"]), real_folds=folds)
     streaming["command"] = reproducing_command(argv)
     model.meta["streaming"] = streaming
     save_model(model, out)
