@@ -127,8 +127,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "135430) and those of 132710-135009 (133698, 134268, 134544) looked into (the tracker's gate restart, "
             "the stale hip beside the seen one, a ring return near a remembered place from tune seed 88, the "
             "ceilings as she leaves the people in view, the brakeable allowance followed, each checked on tune "
-            "seeds 0-119); eval seeds 135550-136089 were reported on (this code); eval seeds from 136090 were "
-            "never used")  # fmt: skip
+            "seeds 0-119); eval seeds 135550-136089 were reported on, then 135876 looked into (the lean slack "
+            "followed, checked on tune seeds 0-119); eval seeds 136090-136629 were reported on (this code), then "
+            "their three steps looked into (none fixed); eval seeds from 136630 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
