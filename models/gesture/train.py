@@ -469,7 +469,7 @@ def reproducing_command(argv: Sequence[str] | None) -> str:
     return " ".join(["agribot train gesture", *out])
 
 
-def load_folds(folder: Path) -> dict:
+def load_folds(folder: Path) -> dict[int, GestureModel]:
     """The subject-wise folds ``folder/fold_s<N>.pt`` of every training subject (subject -> model);
     :class:`FileNotFoundError` naming the missing ones."""
     from models.gesture.lstm import load_model
