@@ -11,6 +11,11 @@ the robot would see it (random stream ``[seed, 8, action, subject, trial, copy]`
 
 - body scale ×0.72-1.12 about the floor point under the pelvis (children to tall adults);
 - tempo ×0.8-1.25 (the clip resampled to 10 Hz at a stretched time base);
+- optionally (``arm_yaw`` / ``arm_lift`` [deg], off by default) each arm's style: the whole
+  arm turned about the vertical through its shoulder (a wave swept further in front of the
+  body or further back) and raised or lowered in the body's frontal plane (a wave at shoulder
+  height as well as above the head; issue 15 item 3), by angles drawn per arm and per view,
+  uniform within ±``arm_yaw`` and ±``arm_lift`` (:func:`restyled_arms`);
 - placed 1.3-8 m in front of the robot (half the copies nearer than 4 m) at a bearing inside
   the field of view, facing the robot turned by ±60°;
 - seen through the simulated RGB-D camera (:func:`agribot.sim.camera.view_through_camera`):
@@ -52,6 +57,10 @@ STILL_M_S = 0.2  # [m/s] mean wrist speed (relative to the pelvis) at most this:
 MOVING_M_S = 0.5  # [m/s] at least this: a window of the clip's movement
 STILL_KEEP = 0.3  # share of the standing windows kept (the held ends give many alike)
 SUBJECT_OFFSET = 10_000  # real subject ids in a WindowSet: 10_000 + subject (apart from synthetic ids)
+#: COCO-17 left/right joint pairs (eyes, ears, shoulders, elbows, wrists, hips, knees, ankles).
+LR_PAIRS = ((1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14), (15, 16))
+RIGHT_ARM = (Joint.RIGHT_SHOULDER, Joint.RIGHT_ELBOW, Joint.RIGHT_WRIST)
+LEFT_ARM = (Joint.LEFT_SHOULDER, Joint.LEFT_ELBOW, Joint.LEFT_WRIST)
 
 
 class RealDataMissingError(FileNotFoundError):
@@ -98,16 +107,54 @@ def _held(xyz: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return xyz[None] + sway[:, None, :]
 
 
-def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' rotation of vectors ``v`` (T, K, 3) about unit axes ``axis`` (T, 3) by ``angle`` [rad]."""
+    k = axis[:, None, :]
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + np.cross(k, v) * s + k * (k * v).sum(-1, keepdims=True) * (1.0 - c)
+
+
+def restyled_arms(xyz: np.ndarray, yaw_deg: Sequence[float], lift_deg: Sequence[float]) -> np.ndarray:
+    """Each arm's elbow and wrist turned about its shoulder: (T, 17, 3) robot frame [m] -> the same.
+
+    ``yaw_deg`` / ``lift_deg``: (left, right) angles [deg]. Yaw turns the arm about the
+    vertical through the shoulder, positive towards the body's front; lift turns it about the
+    body's forward axis (horizontal, square to the shoulder line), positive raising the hand
+    at the side. The body's axes are taken per frame from the shoulder line; segment lengths
+    are kept."""
+    out = np.array(xyz, dtype=np.float64, copy=True)
+    line = out[:, Joint.LEFT_SHOULDER] - out[:, Joint.RIGHT_SHOULDER]
+    line[:, 2] = 0.0
+    lateral = line / np.maximum(np.linalg.norm(line, axis=-1, keepdims=True), 1e-6)  # right -> left
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), lateral.shape)
+    forward = np.cross(lateral, up)  # the way the body faces
+    for arm, yaw, lift, sign in ((LEFT_ARM, yaw_deg[0], lift_deg[0], 1.0),
+                                 (RIGHT_ARM, yaw_deg[1], lift_deg[1], -1.0)):  # fmt: skip
+        shoulder = out[:, arm[0]][:, None, :]
+        rel = out[:, list(arm[1:])] - shoulder
+        rel = _rotate(rel, forward, sign * math.radians(lift))
+        rel = _rotate(rel, up, -sign * math.radians(yaw))
+        out[:, list(arm[1:])] = shoulder + rel
+    return out
+
+
+def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generator,
+                   arm_yaw: float = 0.0, arm_lift: float = 0.0,
+                   style_rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """One random robot's-eye view (module docstring) of a real clip: ``times`` (N,) [s],
     ``frames`` (N, 17, 4) robot frame (:meth:`models.realdata.Recording.coco_robot`) ->
     (perceived frames (T, 17, 4) at 10 Hz, true arm motion (T,) [m/s]), the clip held still
-    for :data:`REST_S` at either end."""
+    for :data:`REST_S` at either end. ``arm_yaw`` / ``arm_lift`` [deg]: the arms' style drawn
+    from ``style_rng`` (:func:`restyled_arms`; 0: the arms as recorded, ``rng``'s draws unchanged)."""
     tempo = float(rng.uniform(*TEMPO_RANGE))
     _, grid = resample_to(np.asarray(times) / tempo, frames)
     xyz = _finite_joints(grid)
     if not np.isfinite(xyz).all():
         return np.empty((0, 17, 4)), np.empty(0)
+    if arm_yaw > 0.0 or arm_lift > 0.0:
+        draw = style_rng if style_rng is not None else rng
+        yaw, lift = draw.uniform(-arm_yaw, arm_yaw, 2), draw.uniform(-arm_lift, arm_lift, 2)
+        xyz = restyled_arms(xyz, yaw, lift)
     rest = round(REST_S * RATE_HZ)
     xyz = np.concatenate([_held(xyz[0], rest, rng), xyz, _held(xyz[-1], rest, rng)])
     ankles = xyz[:, [Joint.LEFT_ANKLE, Joint.RIGHT_ANKLE], 2]
@@ -128,10 +175,6 @@ def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generat
     return view_through_camera(rotated, camera, perception, rng, None), arm_motion(xyz)
 
 
-#: COCO-17 left/right joint pairs (eyes, ears, shoulders, elbows, wrists, hips, knees, ankles).
-LR_PAIRS = ((1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14), (15, 16))
-RIGHT_ARM = (Joint.RIGHT_SHOULDER, Joint.RIGHT_ELBOW, Joint.RIGHT_WRIST)
-LEFT_ARM = (Joint.LEFT_SHOULDER, Joint.LEFT_ELBOW, Joint.LEFT_WRIST)
 BOTH_LAG = 1  # [samples at 30 Hz] the mirrored arm trails the real one a little
 
 
@@ -170,8 +213,11 @@ WAVE_VARIANTS = {"right_hand_wave": None, "left_hand_wave": mirrored, "both_hand
 def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int = 2,
                  root: str | os.PathLike[str] | None = None,
                  subjects: Sequence[int] = TRAIN_SUBJECTS, command_factor: int = 1,
-                 hidden_low: bool = True) -> WindowSet:  # fmt: skip
-    """Training windows from the real UTD-MHAD clips of ``subjects`` (module docstring).
+                 hidden_low: bool = True, arm_yaw: float = 0.0, arm_lift: float = 0.0,
+                 arm_style_for: str = "all") -> WindowSet:  # fmt: skip
+    """Training windows from the real UTD-MHAD clips of ``subjects`` (module docstring;
+    ``arm_yaw`` / ``arm_lift`` [deg]: the arm-style ranges, 0: off; ``arm_style_for``: the clips
+    restyled, ``"all"`` or only the non-command motion, ``"other"``).
 
     A clip of a command class (the real right-hand waves: 20 clips against 500 of other motion)
     gets ``copies * command_factor`` views.
@@ -183,10 +229,13 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
     bad = sorted(set(subjects) - set(TRAIN_SUBJECTS))
     if bad:
         raise ValueError(f"UTD-MHAD subjects {bad} are evaluation-only; train on {TRAIN_SUBJECTS}")
+    if arm_style_for not in ("all", NON_COMMAND):
+        raise ValueError(f"arm_style_for must be 'all' or {NON_COMMAND!r}, not {arm_style_for!r}")
     folder = data_root(root) / "utd_mhad" / "Skeleton"
     if not folder.is_dir():
         raise RealDataMissingError(f"{folder}: UTD-MHAD skeletons not found (set --data or AGRIBOT_DATA, "
                                    f"or train without real data: --real-copies 0)")  # fmt: skip
+    style = (arm_yaw, arm_lift)
     index = {c: i for i, c in enumerate(classes)}
     if "standing" not in index:
         raise ValueError("real training windows need the class 'standing' (a real person at rest)")
@@ -203,9 +252,10 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
                         for vi, (name, fn) in enumerate(WAVE_VARIANTS.items())]  # fmt: skip
         for label, frames, vi in variants:
             if label in index:
+                restyle = arm_style_for == "all" or label == NON_COMMAND
                 _add_views(parts, rec.times, frames, label, index, standing, (seed, a, s, t, vi),
                            copies * (command_factor if label not in IDLE_CLASSES else 1), stride,
-                           hidden_low)  # fmt: skip
+                           hidden_low, style if restyle else (0.0, 0.0))  # fmt: skip
     if not parts.feats:
         raise RealDataMissingError(f"{folder}: no UTD-MHAD clip of subjects {tuple(subjects)} found")
     f, y, sid, d, _ = parts.arrays()
@@ -214,13 +264,16 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
 
 def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label: str, index: dict[str, int],
                standing: int, key: tuple[int, ...], n_views: int, stride: int,
-               hidden_low: bool = True) -> None:  # fmt: skip
-    """``n_views`` random views of one real clip, windowed and labelled by arm motion, into ``parts``."""
+               hidden_low: bool = True, arm_style: tuple[float, float] = (0.0, 0.0)) -> None:  # fmt: skip
+    """``n_views`` random views of one real clip, windowed and labelled by arm motion, into ``parts``
+    (``arm_style``: the (yaw, lift) ranges [deg] of :func:`augmented_view`, drawn from a stream of
+    their own so the views' other draws are those without them)."""
     seed, a, s, t, vi = key
     T = WINDOW_SAMPLES
     for k in range(n_views):
         rng_key = [seed, 8, a, s, t, k] if vi == 0 else [seed, 8, a, s, t, k, vi]
-        view, motion = augmented_view(times, frames, np.random.default_rng(rng_key))
+        view, motion = augmented_view(times, frames, np.random.default_rng(rng_key), *arm_style,
+                                      style_rng=np.random.default_rng([*rng_key, 10]))  # fmt: skip
         starts = np.arange(0, len(view) - T + 1, stride)
         if not len(starts):
             continue

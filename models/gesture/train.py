@@ -57,6 +57,9 @@ class TrainConfig:
     input_noise: float = 0.25  # σ of Gaussian noise on standardised inputs while training (ours)
     real_copies: int = 4  # random views per real UTD-MHAD training clip (s1-s5; 0: synthetic only)
     real_command_factor: int = 4  # views of a real command clip (right-hand wave) per view of other real motion
+    real_arm_yaw: float = 0.0  # [deg] each real view's arms turned about the vertical by up to this (0: as recorded)
+    real_arm_lift: float = 0.0  # [deg] and raised or lowered at the side by up to this (realtrain.restyled_arms)
+    real_arm_style_for: str = "all"  # the real clips restyled: "all", or "other" (the non-command motion only)
     hidden_arm_windows: bool = False  # train (and calibrate) on windows with an elbow hidden low as well
     #   (features.arms_readable); the shipped weights were not: both elbows seen
 
@@ -165,6 +168,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="random views of each real UTD-MHAD training clip (subjects s1-s5); 0: synthetic only")
     p.add_argument("--real-command-factor", type=int, default=d.real_command_factor,
                    help="views of a real command clip (right-hand wave) per view of other real motion")
+    p.add_argument("--real-arm-yaw", type=float, default=d.real_arm_yaw,
+                   help="[deg] turn each real view's arms about the vertical through the shoulder by a random "
+                        "angle up to this (a wave further in front of the body or further back; 0: as recorded)")
+    p.add_argument("--real-arm-lift", type=float, default=d.real_arm_lift,
+                   help="[deg] raise or lower each real view's arms at the side by a random angle up to this "
+                        "(a wave at shoulder height as well as above the head; 0: as recorded)")
+    p.add_argument("--real-arm-style-for", choices=("all", "other"), default=d.real_arm_style_for,
+                   help="restyle every real clip's arms, or only those of the non-command motion (class other)")
     p.add_argument("--hidden-arm-windows", action="store_true",
                    help="also train and calibrate on windows with one elbow hidden low (behind foliage); the "
                         "recogniser reads them either way (models/gesture/features.py: arms_readable)")
@@ -224,6 +235,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          max_epochs=args.max_epochs, threads=args.threads,
                          input_noise=args.input_noise, real_copies=args.real_copies,
                          real_command_factor=args.real_command_factor,
+                         real_arm_yaw=args.real_arm_yaw, real_arm_lift=args.real_arm_lift,
+                         real_arm_style_for=args.real_arm_style_for,
                          hidden_arm_windows=args.hidden_arm_windows)  # fmt: skip
     if args.cross_subject:
         return _cross_subject_main(args, config, classes, argv)
@@ -252,7 +265,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
                                 command_factor=config.real_command_factor,
-                                hidden_low=config.hidden_arm_windows)  # fmt: skip
+                                hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
+                                arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for)  # fmt: skip
         except RealDataMissingError as exc:
             print(f"agribot train gesture: {exc}", file=sys.stderr)
             return 2
@@ -396,7 +410,9 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     for s in held_out:
         t1 = time.perf_counter()
         real = real_windows(tuple(classes), config.seed, config.real_copies, config.stride, root,
-                            subjects=fold_subjects(s), command_factor=config.real_command_factor)  # fmt: skip
+                            subjects=fold_subjects(s), command_factor=config.real_command_factor,
+                            hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
+                            arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for)  # fmt: skip
         result = fit(concat_windows(synth, real), config)
         result.model.meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
                              "config": dict(config.__dict__), "seed": config.seed,
@@ -527,7 +543,12 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         f"windows every {cfg['stride']} samples, balanced"
         + (f"; plus {meta.get('real_windows', 0)} windows of real people: UTD-MHAD subjects s1-s5, all 27 actions "
            f"(a3 right-hand wave, a23 walking, the rest `other`), {cfg.get('real_copies', 0)} random robot's-eye "
-           f"views per clip ({cfg.get('real_command_factor', 1)}x for the waves; `models/gesture/realtrain.py`). "
+           f"views per clip ({cfg.get('real_command_factor', 1)}x for the waves"
+           + (f"; each view's arms ({'non-command motion' if cfg.get('real_arm_style_for') == 'other' else 'all'}) "
+              f"turned up to ±{cfg.get('real_arm_yaw', 0.0):g}° about the vertical and raised or "
+              f"lowered up to ±{cfg.get('real_arm_lift', 0.0):g}° at the side"
+              if cfg.get("real_arm_yaw", 0.0) or cfg.get("real_arm_lift", 0.0) else "")
+           + "; `models/gesture/realtrain.py`). "
            "Split: UTD-MHAD s6-s8 and all of UTKinect are evaluation only, never trained, calibrated or chosen on"
            if meta.get("real_windows") else "; no real recording was used")
         + f": {meta['windows']} windows ({', '.join(f'{c} {n}' for c, n in meta['class_counts'].items())}). "
