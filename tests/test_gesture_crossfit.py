@@ -70,6 +70,23 @@ def test_cross_subject_streams_the_held_out_subject_through_its_own_fold(tmp_pat
     assert fold.meta["held_out_subject"] == 5 and fold.meta["real_train_subjects"] == [1, 2, 3, 4]
     assert fold.meta["streaming"] == load_model(DEFAULT_WEIGHTS).meta["streaming"]  # streamed as the shipped
     assert "never saw" in capsys.readouterr().out
+    # the same folds again, untrained this time, with the recipe's operating curve over two margins
+    curve_json = tmp_path / "curve.json"
+    assert main(["--cross-subject", "--held-out", "5", *TINY, "--folds-dir", str(tmp_path / "folds"),
+                 "--reuse-folds", "--margins", "0", "1", "--json", str(curve_json)]) == 0  # fmt: skip
+    again = json.loads(curve_json.read_text())
+    assert again["per_subject"] == figures["per_subject"]  # the folds streamed, not retrained
+    curve = again["margin_curve"]
+    assert set(curve) == {"0", "1"} and curve["0"]["waves"] == curve["1"]["waves"] == 4
+    assert curve["1"]["fired"] == 0 <= curve["0"]["fired"]  # softmax: no command beats the idle classes by 1
+    assert "Operating curve" in capsys.readouterr().out
+
+
+def test_reused_folds_must_be_there(tmp_path, capsys) -> None:
+    assert main(["--cross-subject", "--held-out", "5", *TINY, "--reuse-folds"]) == 2
+    assert "--folds-dir" in capsys.readouterr().err
+    assert main(["--cross-subject", "--held-out", "5", *TINY, "--reuse-folds", "--folds-dir", str(tmp_path)]) == 2
+    assert "fold_s5.pt" in capsys.readouterr().err
 
 
 def test_real_folds_must_all_be_there(tmp_path) -> None:

@@ -13,13 +13,18 @@ share of right-hand waves (a3) whose command fires / a wrong command fires / not
 and false commands per minute of every other action (navigate and return apart).
 
 Settings may be chosen on these figures (they are training subjects); the card's
-evaluation-only figures stay blind. Run by ``agribot train gesture --cross-subject`` (the
+evaluation-only figures stay blind. Two recipes streamed through one calibration sit at
+different points of their own trade-off between waves fired and false commands, so the check
+also gives each recipe's operating curve (:func:`margin_curve`: the pooled figures as the
+streaming margin over the non-command classes varies, ``--margins``): compare recipes along
+their curves, not at one margin chosen for another network. Run by ``agribot train gesture --cross-subject`` (the
 training flags give the recipe; the folds are trained by :func:`models.gesture.train.train_folds`,
 about 3 minutes per subject here).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -40,15 +45,21 @@ def fold_subjects(held_out: int, subjects: Sequence[int] = TRAIN_SUBJECTS) -> tu
     return tuple(s for s in subjects if s != held_out)
 
 
-def subject_figures(folds: Mapping[int, Path], root: str | os.PathLike[str] | None = None) -> dict[int, dict[str, Any]]:
+def subject_figures(folds: Mapping[int, Path], root: str | os.PathLike[str] | None = None,
+                    margin: float | None = None) -> dict[int, dict[str, Any]]:  # fmt: skip
     """Each held-out subject's clips through its own fold (:func:`models.gesture.real.command_figures`):
     subject -> {"waves": clips, "fired", "wrong", "nothing" (counts), "minutes", "false",
-    "by_command" (false commands by command) of the non-command motion}."""
-    from agribot.recognisers.gesture import NeuralGestureRecogniser
+    "by_command" (false commands by command) of the non-command motion}. ``margin``: the
+    streaming margin [probability] instead of the fold's calibrated one (None: as calibrated)."""
+    from agribot.recognisers.gesture import FarHysteresis, NeuralGestureRecogniser
+    from models.gesture.lstm import load_model
 
     out: dict[int, dict[str, Any]] = {}
     for s, path in sorted(folds.items()):
-        fig = command_figures(NeuralGestureRecogniser(path), utd_clips(root, (s,)))
+        far = None
+        if margin is not None:
+            far = dataclasses.replace(FarHysteresis.from_meta(load_model(path).meta), margin=float(margin))
+        fig = command_figures(NeuralGestureRecogniser(path, far=far), utd_clips(root, (s,)))
         wave = fig["commands"].get(REAL_COMMAND, {"clips": 0, "fired": 0.0, "wrong": 0.0, "nothing": 0.0})
         n = int(wave["clips"])
         total = fig["total"]
@@ -109,3 +120,29 @@ def report(per_subject: Mapping[int, Mapping[str, Any]],
     return {"per_subject": {f"s{s}": dict(r) for s, r in sorted(per_subject.items())}, "pooled": total,
             "protocol": "each subject's UTD-MHAD clips through a network trained without them, the weights' "
                         "calibrated streaming and the mission's command gate"}  # fmt: skip
+
+
+def margin_curve(folds: Mapping[int, Path], margins: Sequence[float],
+                 root: str | os.PathLike[str] | None = None) -> dict[float, dict[str, Any]]:  # fmt: skip
+    """The recipe's operating curve: margin -> :func:`pooled` figures of :func:`subject_figures`
+    streamed with that margin (everything else of the folds' streaming as calibrated)."""
+    return {float(m): pooled(subject_figures(folds, root, margin=float(m))) for m in margins}
+
+
+def report_curve(curve: Mapping[float, Mapping[str, Any]],
+                 print_fn: Callable[[Any], None] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Print the operating curve (rich table, one row per margin); returns it as JSON-ready data."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title="Operating curve of this recipe on the held-out training subjects: waves fired and false "
+                        "commands as the streaming margin over the non-command classes varies")  # fmt: skip
+    for col in ("margin", "waves", "fired", "share", "min", "false", "/min", "nav", "ret"):
+        table.add_column(col, justify="right")
+    for m, r in sorted(curve.items()):
+        n, mins, by = int(r["waves"]), float(r["minutes"]), r["by_command"]
+        table.add_row(f"{m:g}", str(n), str(r["fired"]), f"{r['fired_share']:.2f}" if n else "-", f"{mins:.2f}",
+                      str(r["false"]), f"{r['false_per_min']:.2f}" if mins else "-",
+                      *(f"{by.get(c, 0) / mins:.2f}" if mins else "-" for c in ("navigate", "return")))  # fmt: skip
+    (print_fn or Console().print)(table)
+    return {f"{m:g}": dict(r) for m, r in sorted(curve.items())}

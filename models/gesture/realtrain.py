@@ -10,7 +10,8 @@ Each clip is used ``copies`` times, each copy a new random view of the same real
 the robot would see it (random stream ``[seed, 8, action, subject, trial, copy]``):
 
 - body scale ×0.72-1.12 about the floor point under the pelvis (children to tall adults);
-- tempo ×0.8-1.25 (the clip resampled to 10 Hz at a stretched time base);
+- tempo ×0.8-1.25 (the clip resampled to 10 Hz at a stretched time base; ``tempo`` sets
+  another range);
 - optionally (``arm_yaw`` / ``arm_lift`` [deg], off by default) each arm's style: the whole
   arm turned about the vertical through its shoulder (a wave swept further in front of the
   body or further back) and raised or lowered in the body's frontal plane (a wave at shoulder
@@ -140,14 +141,16 @@ def restyled_arms(xyz: np.ndarray, yaw_deg: Sequence[float], lift_deg: Sequence[
 
 def augmented_view(times: np.ndarray, frames: np.ndarray, rng: np.random.Generator,
                    arm_yaw: float = 0.0, arm_lift: float = 0.0,
-                   style_rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                   style_rng: np.random.Generator | None = None,
+                   tempo: tuple[float, float] = TEMPO_RANGE) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """One random robot's-eye view (module docstring) of a real clip: ``times`` (N,) [s],
     ``frames`` (N, 17, 4) robot frame (:meth:`models.realdata.Recording.coco_robot`) ->
     (perceived frames (T, 17, 4) at 10 Hz, true arm motion (T,) [m/s]), the clip held still
     for :data:`REST_S` at either end. ``arm_yaw`` / ``arm_lift`` [deg]: the arms' style drawn
-    from ``style_rng`` (:func:`restyled_arms`; 0: the arms as recorded, ``rng``'s draws unchanged)."""
-    tempo = float(rng.uniform(*TEMPO_RANGE))
-    _, grid = resample_to(np.asarray(times) / tempo, frames)
+    from ``style_rng`` (:func:`restyled_arms`; 0: the arms as recorded, ``rng``'s draws unchanged).
+    ``tempo``: the range of the speed-up factor (> 1: faster than recorded)."""
+    speed = float(rng.uniform(*tempo))
+    _, grid = resample_to(np.asarray(times) / speed, frames)
     xyz = _finite_joints(grid)
     if not np.isfinite(xyz).all():
         return np.empty((0, 17, 4)), np.empty(0)
@@ -214,10 +217,10 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
                  root: str | os.PathLike[str] | None = None,
                  subjects: Sequence[int] = TRAIN_SUBJECTS, command_factor: int = 1,
                  hidden_low: bool = True, arm_yaw: float = 0.0, arm_lift: float = 0.0,
-                 arm_style_for: str = "all") -> WindowSet:  # fmt: skip
+                 arm_style_for: str = "all", tempo: tuple[float, float] = TEMPO_RANGE) -> WindowSet:  # fmt: skip
     """Training windows from the real UTD-MHAD clips of ``subjects`` (module docstring;
     ``arm_yaw`` / ``arm_lift`` [deg]: the arm-style ranges, 0: off; ``arm_style_for``: the clips
-    restyled, ``"all"`` or only the non-command motion, ``"other"``).
+    restyled, ``"all"`` or only the non-command motion, ``"other"``; ``tempo``: the views' speed-up range).
 
     A clip of a command class (the real right-hand waves: 20 clips against 500 of other motion)
     gets ``copies * command_factor`` views.
@@ -255,7 +258,7 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
                 restyle = arm_style_for == "all" or label == NON_COMMAND
                 _add_views(parts, rec.times, frames, label, index, standing, (seed, a, s, t, vi),
                            copies * (command_factor if label not in IDLE_CLASSES else 1), stride,
-                           hidden_low, style if restyle else (0.0, 0.0))  # fmt: skip
+                           hidden_low, style if restyle else (0.0, 0.0), tempo)  # fmt: skip
     if not parts.feats:
         raise RealDataMissingError(f"{folder}: no UTD-MHAD clip of subjects {tuple(subjects)} found")
     f, y, sid, d, _ = parts.arrays()
@@ -264,7 +267,8 @@ def real_windows(classes: Sequence[str], seed: int, copies: int = 4, stride: int
 
 def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label: str, index: dict[str, int],
                standing: int, key: tuple[int, ...], n_views: int, stride: int,
-               hidden_low: bool = True, arm_style: tuple[float, float] = (0.0, 0.0)) -> None:  # fmt: skip
+               hidden_low: bool = True, arm_style: tuple[float, float] = (0.0, 0.0),
+               tempo: tuple[float, float] = TEMPO_RANGE) -> None:  # fmt: skip
     """``n_views`` random views of one real clip, windowed and labelled by arm motion, into ``parts``
     (``arm_style``: the (yaw, lift) ranges [deg] of :func:`augmented_view`, drawn from a stream of
     their own so the views' other draws are those without them)."""
@@ -273,7 +277,7 @@ def _add_views(parts: _WindowParts, times: np.ndarray, frames: np.ndarray, label
     for k in range(n_views):
         rng_key = [seed, 8, a, s, t, k] if vi == 0 else [seed, 8, a, s, t, k, vi]
         view, motion = augmented_view(times, frames, np.random.default_rng(rng_key), *arm_style,
-                                      style_rng=np.random.default_rng([*rng_key, 10]))  # fmt: skip
+                                      style_rng=np.random.default_rng([*rng_key, 10]), tempo=tempo)  # fmt: skip
         starts = np.arange(0, len(view) - T + 1, stride)
         if not len(starts):
             continue

@@ -29,6 +29,7 @@ from torch import nn
 from agribot.gestures import GESTURES
 from models.gesture.features import FEATURE_NAMES, FEATURE_SETS
 from models.gesture.lstm import GestureLSTM, GestureModel, save_model
+from models.gesture.realtrain import TEMPO_RANGE
 from models.gesture.swing import SWING_WINDOW_S
 from models.gesture.synth import WindowSet, build_windows
 
@@ -60,6 +61,7 @@ class TrainConfig:
     real_arm_yaw: float = 0.0  # [deg] each real view's arms turned about the vertical by up to this (0: as recorded)
     real_arm_lift: float = 0.0  # [deg] and raised or lowered at the side by up to this (realtrain.restyled_arms)
     real_arm_style_for: str = "all"  # the real clips restyled: "all", or "other" (the non-command motion only)
+    real_tempo: tuple[float, float] = TEMPO_RANGE  # speed-up range of the real views (> 1: faster than recorded)
     hidden_arm_windows: bool = False  # train (and calibrate) on windows with an elbow hidden low as well
     #   (features.arms_readable); the shipped weights were not: both elbows seen
 
@@ -176,6 +178,8 @@ def _parser() -> argparse.ArgumentParser:
                         "(a wave at shoulder height as well as above the head; 0: as recorded)")
     p.add_argument("--real-arm-style-for", choices=("all", "other"), default=d.real_arm_style_for,
                    help="restyle every real clip's arms, or only those of the non-command motion (class other)")
+    p.add_argument("--real-tempo", type=float, nargs=2, metavar=("LO", "HI"), default=d.real_tempo,
+                   help="range of the real views' speed-up factor (> 1: faster than recorded)")
     p.add_argument("--hidden-arm-windows", action="store_true",
                    help="also train and calibrate on windows with one elbow hidden low (behind foliage); the "
                         "recogniser reads them either way (models/gesture/features.py: arms_readable)")
@@ -209,6 +213,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--folds-dir", type=Path, default=None,
                    help="with --cross-subject: keep the fold weights here (default: a temporary folder)")
     p.add_argument("--json", type=Path, default=None, help="with --cross-subject: write the figures here")
+    p.add_argument("--margins", type=float, nargs="+", default=None, metavar="M",
+                   help="with --cross-subject: also stream the folds with each of these margins over the "
+                        "non-command classes and print the recipe's operating curve (waves fired, false commands)")
+    p.add_argument("--reuse-folds", action="store_true",
+                   help="with --cross-subject --folds-dir DIR: stream the folds already in DIR (fold_s<N>.pt) "
+                        "instead of training them again")
     p.add_argument("--real-folds", type=Path, default=None, metavar="DIR",
                    help="calibrate the real clips through subject-wise folds (DIR/fold_s<N>.pt for s1-s5, from "
                         "--cross-subject --folds-dir DIR with the same recipe): real figures of people the network "
@@ -236,7 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                          input_noise=args.input_noise, real_copies=args.real_copies,
                          real_command_factor=args.real_command_factor,
                          real_arm_yaw=args.real_arm_yaw, real_arm_lift=args.real_arm_lift,
-                         real_arm_style_for=args.real_arm_style_for,
+                         real_arm_style_for=args.real_arm_style_for, real_tempo=tuple(args.real_tempo),
                          hidden_arm_windows=args.hidden_arm_windows)  # fmt: skip
     if args.cross_subject:
         return _cross_subject_main(args, config, classes, argv)
@@ -266,7 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
                                 command_factor=config.real_command_factor,
                                 hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
-                                arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for)  # fmt: skip
+                                arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for,
+                                tempo=config.real_tempo)  # fmt: skip
         except RealDataMissingError as exc:
             print(f"agribot train gesture: {exc}", file=sys.stderr)
             return 2
@@ -412,7 +423,8 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
         real = real_windows(tuple(classes), config.seed, config.real_copies, config.stride, root,
                             subjects=fold_subjects(s), command_factor=config.real_command_factor,
                             hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
-                            arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for)  # fmt: skip
+                            arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for,
+                            tempo=config.real_tempo)  # fmt: skip
         result = fit(concat_windows(synth, real), config)
         result.model.meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
                              "config": dict(config.__dict__), "seed": config.seed,
@@ -456,11 +468,16 @@ def _cross_subject_main(args: argparse.Namespace, config: TrainConfig, classes: 
         folds_dir = args.folds_dir or Path(tmp)
         log = None if args.quiet else print
         try:
-            folds = train_folds(config, classes, streaming, folds_dir, held, args.data, log)
-        except RealDataMissingError as exc:
+            if args.reuse_folds:
+                folds = _existing_folds(args.folds_dir, held)
+            else:
+                folds = train_folds(config, classes, streaming, folds_dir, held, args.data, log)
+        except (RealDataMissingError, FileNotFoundError) as exc:
             print(f"agribot train gesture --cross-subject: {exc}", file=sys.stderr)
             return 2
         figures = crossfit.report(crossfit.subject_figures(folds, args.data))
+        if args.margins:
+            figures["margin_curve"] = crossfit.report_curve(crossfit.margin_curve(folds, args.margins, args.data))
     figures.update({"command": reproducing_command(argv), "streaming_of": str(args.out),
                     "seconds": round(time.perf_counter() - t0, 1)})  # fmt: skip
     if args.json is not None:
@@ -483,6 +500,19 @@ def reproducing_command(argv: Sequence[str] | None) -> str:
         out.append(args[i])
         i += 1
     return " ".join(["agribot train gesture", *out])
+
+
+def _existing_folds(folder: Path | None, held: Sequence[int]) -> dict[int, Path]:
+    """``--reuse-folds``: the fold weights ``folder/fold_s<N>.pt`` of the held-out subjects;
+    :class:`FileNotFoundError` naming the missing ones (or the missing ``--folds-dir``)."""
+    if folder is None:
+        raise FileNotFoundError("--reuse-folds needs --folds-dir DIR, the folder of an earlier --cross-subject run")
+    paths = {s: folder / f"fold_s{s}.pt" for s in held}
+    missing = [str(p) for p in paths.values() if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"no fold weights {', '.join(missing)} (train them: --cross-subject --folds-dir "
+                                f"{folder} without --reuse-folds)")  # fmt: skip
+    return paths
 
 
 def load_folds(folder: Path) -> dict[int, GestureModel]:
@@ -548,6 +578,8 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
               f"turned up to ±{cfg.get('real_arm_yaw', 0.0):g}° about the vertical and raised or "
               f"lowered up to ±{cfg.get('real_arm_lift', 0.0):g}° at the side"
               if cfg.get("real_arm_yaw", 0.0) or cfg.get("real_arm_lift", 0.0) else "")
+           + (f"; tempo ×{cfg['real_tempo'][0]:g}-{cfg['real_tempo'][1]:g}"
+              if tuple(cfg.get("real_tempo", TEMPO_RANGE)) != TEMPO_RANGE else "")
            + "; `models/gesture/realtrain.py`). "
            "Split: UTD-MHAD s6-s8 and all of UTKinect are evaluation only, never trained, calibrated or chosen on"
            if meta.get("real_windows") else "; no real recording was used")

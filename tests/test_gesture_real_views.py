@@ -1,4 +1,4 @@
-"""The real views' arm-style augmentation (models.gesture.realtrain.restyled_arms), by hand-computed poses."""
+"""The real clips' training views (models.gesture.realtrain): the arm style by hand-computed poses, the tempo."""
 
 from __future__ import annotations
 
@@ -76,3 +76,13 @@ def test_the_restyled_clips_are_all_or_the_non_command_motion() -> None:
 
     with pytest.raises(ValueError, match="arm_style_for"):
         real_windows(tuple(GESTURES), seed=0, copies=1, arm_yaw=30.0, arm_style_for="waves")
+
+
+def test_a_faster_tempo_makes_a_shorter_view_of_the_same_clip() -> None:
+    frames = np.concatenate([_pose(np.array([-1.0, 0.0])).repeat(60, axis=0), np.ones((60, 17, 1))], axis=-1)
+    frames[..., :2] += np.array([3.0, 0.0])
+    times = np.arange(60) / 30.0  # 2 s at 30 Hz
+    held = 2 * round(1.2 * 10)  # the rest held before and after [samples at 10 Hz]
+    for speed, samples in ((1.0, 20), (2.0, 10)):
+        view, motion = augmented_view(times, frames, np.random.default_rng(0), tempo=(speed, speed))
+        assert len(view) == len(motion) == samples + held
