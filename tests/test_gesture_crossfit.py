@@ -124,3 +124,20 @@ def test_calibration_reads_each_subjects_real_clips_through_its_own_fold() -> No
         assert read.any() and (s.probs[read].argmax(axis=1) == walking).all()
     for a, b in zip(seqs[n1:], plain, strict=True):  # subject 2 through the weights themselves
         np.testing.assert_array_equal(a.probs, b.probs)
+
+
+def test_the_folds_and_the_full_training_make_their_real_views_alike() -> None:
+    """Every real-view setting of the recipe reaches both callers (the folds once missed one)."""
+    import inspect
+
+    from models.gesture.realtrain import real_windows
+    from models.gesture.train import TrainConfig, real_view_options
+
+    config = TrainConfig(real_command_factor=3, hidden_arm_windows=True, real_arm_yaw=10.0, real_arm_lift=5.0,
+                         real_arm_style_for="other", real_tempo=(0.9, 1.1))  # fmt: skip
+    opts = real_view_options(config)
+    assert opts == {"command_factor": 3, "hidden_low": True, "arm_yaw": 10.0, "arm_lift": 5.0,
+                    "arm_style_for": "other", "tempo": (0.9, 1.1)}  # fmt: skip
+    params = inspect.signature(real_windows).parameters
+    recipe = set(params) - {"classes", "seed", "copies", "stride", "root", "subjects"}
+    assert set(opts) == recipe  # a new real_windows setting must be passed on here

@@ -74,6 +74,14 @@ class TrainResult:
     seconds: float = 0.0
 
 
+def real_view_options(config: TrainConfig) -> dict[str, Any]:
+    """The recipe's keyword arguments of :func:`models.gesture.realtrain.real_windows` (everything
+    but the clips' subjects), one place for the full training and the cross-subject folds alike."""
+    return {"command_factor": config.real_command_factor, "hidden_low": config.hidden_arm_windows,
+            "arm_yaw": config.real_arm_yaw, "arm_lift": config.real_arm_lift,
+            "arm_style_for": config.real_arm_style_for, "tempo": config.real_tempo}  # fmt: skip
+
+
 def concat_windows(a: WindowSet, b: WindowSet) -> WindowSet:
     """Two window sets of the same classes as one (raw windows dropped)."""
     if a.classes != b.classes:
@@ -274,10 +282,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         try:
             real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
-                                command_factor=config.real_command_factor,
-                                hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
-                                arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for,
-                                tempo=config.real_tempo)  # fmt: skip
+                                **real_view_options(config))
         except RealDataMissingError as exc:
             print(f"agribot train gesture: {exc}", file=sys.stderr)
             return 2
@@ -421,10 +426,7 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     for s in held_out:
         t1 = time.perf_counter()
         real = real_windows(tuple(classes), config.seed, config.real_copies, config.stride, root,
-                            subjects=fold_subjects(s), command_factor=config.real_command_factor,
-                            hidden_low=config.hidden_arm_windows, arm_yaw=config.real_arm_yaw,
-                            arm_lift=config.real_arm_lift, arm_style_for=config.real_arm_style_for,
-                            tempo=config.real_tempo)  # fmt: skip
+                            subjects=fold_subjects(s), **real_view_options(config))
         result = fit(concat_windows(synth, real), config)
         result.model.meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
                              "config": dict(config.__dict__), "seed": config.seed,
