@@ -1,6 +1,7 @@
 """``agribot export``: the three networks as ONNX, each checked against torch (parity).
 
-For the gesture LSTM (input (1, T, F) standardised features), the activity ST-GCN
+For the gesture LSTM (input (1, T, F) feature columns, standardised inside the graph; an ensemble
+of LSTMs outputs the log of its members' mean probability), the activity ST-GCN
 ((1, 4, W, 17) normalised window) and the tracking STS-GCN ((1, 4, T, 6) lower-limb
 history) it writes ``<name>.onnx``, runs the same random inputs through torch and
 onnxruntime, and prints the largest absolute difference and both latencies (one thread).
@@ -31,7 +32,7 @@ def _gesture() -> tuple[torch.nn.Module, tuple[int, ...]]:
     from models.gesture.lstm import WINDOW_SAMPLES, load_model
 
     model = load_model(WEIGHTS / "gesture.pt", known_classes=set(GESTURES))
-    return model.net.eval(), (1, WINDOW_SAMPLES, len(model.columns))
+    return model.raw_net().eval(), (1, WINDOW_SAMPLES, len(model.columns))
 
 
 def _activity() -> tuple[torch.nn.Module, tuple[int, ...]]:

@@ -141,3 +141,12 @@ def test_the_folds_and_the_full_training_make_their_real_views_alike() -> None:
     params = inspect.signature(real_windows).parameters
     recipe = set(params) - {"classes", "seed", "copies", "stride", "root", "subjects"}
     assert set(opts) == recipe  # a new real_windows setting must be passed on here
+
+
+@pytest.mark.skipif(not available(), reason=f"real data folder {data_root()} not found")
+def test_a_fold_of_an_ensemble_recipe_is_an_ensemble(tmp_path) -> None:
+    assert main(["--cross-subject", "--held-out", "4", *TINY, "--members", "2",
+                 "--folds-dir", str(tmp_path / "folds")]) == 0  # fmt: skip
+    fold = load_model(tmp_path / "folds" / "fold_s4.pt")
+    assert len(fold.members()) == 2 and len(fold.meta["best_epoch"]) == 2
+    assert fold.meta["real_train_subjects"] == [1, 2, 3, 5]

@@ -40,12 +40,14 @@ def test_extension_adds_a_row_and_leaves_every_base_logit_unchanged(toy: str) ->
     assert model.meta["extended"]["new_classes"] == [toy]
     assert result.windows[toy] > 0
     feats = np.random.default_rng(0).normal(size=(16, 10, 56)).astype(np.float32)
-    with torch.inference_mode():
-        x = torch.from_numpy(base.standardise(feats))
-        old = base.net(x).numpy()
-        new = model.net(x).numpy()
-    assert np.allclose(new[:, :len(base.classes)], old, atol=1e-6)
-    assert np.allclose(hidden_features(model, feats), hidden_features(base, feats))
+    # each network (every member of an ensemble) keeps its base logits and hidden layers exactly
+    for grown, member in zip(model.members(), base.members(), strict=True):
+        with torch.inference_mode():
+            x = torch.from_numpy(member.standardise(feats))
+            old = member.net(x).numpy()
+            new = grown.net(x).numpy()
+        assert np.allclose(new[:, :len(base.classes)], old, atol=1e-6)
+        assert np.allclose(hidden_features(grown, feats), hidden_features(member, feats))
 
 
 def test_extension_refuses_a_class_it_already_has_or_does_not_know(toy_vocabulary: ToyVocabulary) -> None:
@@ -74,3 +76,25 @@ def test_bias_calibration_lowers_the_new_row_until_it_wins_at_most_the_share_of_
     assert shift[0] == pytest.approx(np.quantile(lead, 0.95), abs=1e-6)
     assert int(((new[:100, 0] - float(shift[0])) > 0).sum()) <= 5
     assert _calibrate_bias(old, new - 5.0, y, n_old=2, share=0.05)[0] == 0.0  # never raised
+
+
+def test_extending_an_ensemble_extends_each_member_as_alone(toy: str) -> None:
+    from models.gesture.features import NUM_FEATURES
+    from models.gesture.lstm import GestureLSTM, GestureModel, ensemble
+
+    def member(seed: int) -> GestureModel:
+        torch.manual_seed(seed)
+        rng = np.random.default_rng(seed)
+        return GestureModel(GestureLSTM(NUM_FEATURES, 2).eval(), ("standing", "walking"), "full",
+                            rng.normal(size=NUM_FEATURES), rng.uniform(0.5, 2.0, NUM_FEATURES), {})  # fmt: skip
+
+    a, b = member(8), member(9)
+    kw = {"seed": 0, "clips": 4, "replay_clips": 2, "subjects": 4, "steps": 20}
+    grown = extend(ensemble([a, b], {"seed": 8}), [toy], **kw).model
+    alone = [extend(m, [toy], **kw).model for m in (a, b)]
+    assert grown.classes == ("standing", "walking", toy)
+    assert len(grown.members()) == 2
+    assert len(grown.meta["extended"]["bias_shifts"]) == 2  # one list of shifts per member
+    feats = np.random.default_rng(7).normal(size=(5, 10, NUM_FEATURES)).astype(np.float32)
+    want = (alone[0].probabilities(feats) + alone[1].probabilities(feats)) / 2
+    assert np.allclose(grown.probabilities(feats), want, atol=1e-5)

@@ -91,3 +91,22 @@ def test_the_card_says_which_windows_the_weights_were_trained_on(tmp_path: Path)
         lines[flag] = next(ln for ln in text.splitlines() if ln.startswith("- Coverage"))
     assert "trained on windows with both shoulders and elbows seen" in lines[False]
     assert "the other seen or hidden low" in lines[True] and "elbows seen (" not in lines[True]
+
+
+def test_members_trains_one_network_per_seed_into_one_file(tmp_path: Path) -> None:
+    out = tmp_path / "ens.pt"
+    flags = ["--clips-per-class", "3", "--subjects", "4", "--stream-seconds", "0", "--max-epochs", "1",
+             "--hard-negatives", "0", "--real-copies", "0", "--classes", *CLASSES, "--no-eval", "--no-calibrate",
+             "--quiet"]  # fmt: skip
+    assert main([*flags, "--seed", "3", "--members", "2", "--out", str(out)]) == 0
+    model = load_model(out)
+    assert [m["seed"] for m in model.meta["members"]] == [3, 4]
+    assert model.meta["config"]["members"] == 2
+    # each member is the network that recipe trains alone with its seed
+    alone = tmp_path / "seed4.pt"
+    assert main([*flags, "--seed", "4", "--out", str(alone)]) == 0
+    second = model.members()[1].net.state_dict()
+    for k, v in load_model(alone).net.state_dict().items():
+        assert torch.equal(second[k], v), k
+    card = out.with_suffix(".md").read_text()
+    assert "Ensemble of 2 networks" in card and "seeds 3, 4" in card

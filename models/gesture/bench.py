@@ -60,9 +60,10 @@ def _backends() -> list[str]:
     return ["onnxruntime", "torchscript"]
 
 
-def measure(n: int = 600) -> list[dict]:
+def measure(n: int = 600, weights: str | Path | None = None) -> list[dict]:
     """Timings [ms] of each stage: dicts with stage, p50_ms, p99_ms and (for the whole
-    one-person update) target_ms."""
+    one-person update) target_ms. ``weights``: the gesture weights (default the shipped; an
+    ensemble's forward pass runs each member)."""
     torch.set_num_threads(1)
     clip = _readable_clip()
     frames = np.concatenate([clip.frames, clip.frames[::-1]] * (n // len(clip.frames) + 2))  # 10 Hz
@@ -75,7 +76,7 @@ def measure(n: int = 600) -> list[dict]:
         ("gesture: features", lambda i: window_features(window), False),
     ]
     for backend in _backends():
-        rec = NeuralGestureRecogniser(backend=backend)
+        rec = NeuralGestureRecogniser(weights, backend=backend)
         # warm up: fill the ring buffer and reach the first agreement (windows are readable by
         # construction; with the open-set class the first agreement may take a few more windows)
         got = [rec.update(0, float(times[i]), frames[i]) for i in range(WARM)]
@@ -86,7 +87,7 @@ def measure(n: int = 600) -> list[dict]:
         def update(i: int, r: NeuralGestureRecogniser = rec) -> object:
             return r.update(0, float(times[WARM + i]), frames[WARM + i])
 
-        many = NeuralGestureRecogniser(backend=backend)
+        many = NeuralGestureRecogniser(weights, backend=backend)
         for i in range(WARM):
             many.update_many([(p, float(times[i]), frames[i]) for p in range(BATCH_PEOPLE)])
 
@@ -117,9 +118,10 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(prog="python -m models.gesture.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=600, help="timed calls per stage")
+    ap.add_argument("--weights", type=Path, default=None, help="gesture weights (default: the shipped)")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
-    rows = measure(args.n)
+    rows = measure(args.n, args.weights)
     table = Table(title="gesture recogniser, one core")
     for col in ("stage", "p50 [ms]", "p99 [ms]", "target [ms]"):
         table.add_column(col, justify="left" if col == "stage" else "right")

@@ -13,7 +13,8 @@ hidden layer's ReLU features) is fitted, by full-batch Adam on
 
 class-balanced cross-entropy over all classes with the old rows frozen; then each new row's
 bias is lowered until it wins at most ``FALSE_WIN_SHARE`` of the other classes' training
-windows (so the new class does not add false commands). The streaming calibration of the base
+windows (so the new class does not add false commands). An ensemble (``--members``) has each
+member grown so, on the same windows. The streaming calibration of the base
 weights (hysteresis, margin) is kept. The old classes can only lose
 a window where the new class now wins it, which :func:`compare` measures: macro F1 over the
 old classes on held-out people, command detection and false commands per 10 min, base and
@@ -32,7 +33,7 @@ import torch
 from torch import nn
 
 from agribot.gestures import GESTURES
-from models.gesture.lstm import GestureModel
+from models.gesture.lstm import GestureModel, ensemble
 from models.gesture.synth import build_windows
 
 STEPS = 400  # full-batch Adam steps for the new rows
@@ -57,7 +58,10 @@ class ExtendResult:
 
 @torch.inference_mode()
 def hidden_features(model: GestureModel, feats: np.ndarray, batch: int = 4096) -> np.ndarray:
-    """The last hidden layer (after its ReLU) for each window. (N, T, F_all) -> (N, H)."""
+    """The last hidden layer (after its ReLU) for each window. (N, T, F_all) -> (N, H). One
+    network only: an ensemble's members each have their own (:meth:`GestureModel.members`)."""
+    if len(model.members()) > 1:
+        raise ValueError("hidden_features reads one network; take an ensemble's members() one by one")
     net = model.net
     net.eval()
     out = []
@@ -92,7 +96,6 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
     fresh = build_windows(new, clips, seed, "train", subjects, 2, balance=False, hidden_low=hidden)
     replay = build_windows(base.classes, replay_clips, seed + 1, "train", subjects, 2, balance=False,
                            stream_seconds=60.0, hidden_low=hidden)  # fmt: skip
-    h = np.concatenate([hidden_features(base, replay.features), hidden_features(base, fresh.features)])
     y = np.concatenate([replay.labels, fresh.labels + len(base.classes)])
     counts = np.bincount(y, minlength=len(classes)).astype(np.float64)
     missing = [c for c, n in zip(classes, counts, strict=True) if n == 0 and c in new]
@@ -100,41 +103,56 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
         raise ValueError(f"no readable training window of {missing}: can the camera see the movement?")
     weight = torch.tensor(np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / len(classes), 0.0),
                           dtype=torch.float32)  # fmt: skip
+    yt = torch.from_numpy(y.astype(np.int64))
+    grown, losses, shifts = [], [], []
+    for member in base.members():  # an ensemble: each member gets its own new rows on the same windows
+        h = np.concatenate([hidden_features(member, replay.features), hidden_features(member, fresh.features)])
+        net, loss, shift = _new_rows(member.net, torch.from_numpy(h.astype(np.float32)), yt, weight, len(new),
+                                     seed, steps, false_win_share)  # fmt: skip
+        grown.append(GestureModel(net, classes, base.feature_set, member.mean, member.std, {}))
+        losses.append(round(loss, 4))
+        shifts.append([round(float(x), 4) for x in shift])
+    meta = copy.deepcopy(base.meta)
+    meta["extended"] = {"base_classes": list(base.classes), "new_classes": list(new), "seed": seed,
+                        "clips_per_new_class": clips, "replay_clips_per_class": replay_clips, "steps": steps,
+                        "final_loss": losses[0] if len(losses) == 1 else losses, "false_win_share": false_win_share,
+                        "bias_shifts": shifts[0] if len(shifts) == 1 else shifts}  # fmt: skip
+    windows = {c: int(n) for c, n in zip(classes, counts, strict=True)}
+    return ExtendResult(ensemble(grown, meta), windows, time.perf_counter() - t0)
 
+
+def _new_rows(base: nn.Module, ht: torch.Tensor, yt: torch.Tensor, weight: torch.Tensor, n_new: int, seed: int,
+              steps: int, false_win_share: float) -> tuple[nn.Module, float, np.ndarray]:  # fmt: skip
+    """One network with ``n_new`` output rows more, fitted on its last hidden layer's features
+    ``ht`` (N, H) of windows labelled ``yt`` (N,) with class weights ``weight``; the old rows
+    frozen, each new row's bias then lowered (:func:`_calibrate_bias`). Returns the network, the
+    final loss and the bias shifts (n_new,)."""
     torch.manual_seed(seed)
-    last: nn.Linear = base.net.head[-1]
+    last: nn.Linear = base.head[-1]  # type: ignore[index]
     w_old, b_old = last.weight.detach().clone(), last.bias.detach().clone()
-    w_new = nn.Parameter(torch.zeros(len(new), w_old.shape[1]))
-    b_new = nn.Parameter(torch.full((len(new),), float(b_old.min())))
-    ht, yt = torch.from_numpy(h.astype(np.float32)), torch.from_numpy(y.astype(np.int64))
+    w_new = nn.Parameter(torch.zeros(n_new, w_old.shape[1]))
+    b_new = nn.Parameter(torch.full((n_new,), float(b_old.min())))
     opt = torch.optim.Adam([w_new, b_new], lr=LR)
     loss_fn = nn.CrossEntropyLoss(weight=weight)
+    loss = torch.zeros(())
     for _ in range(steps):
         opt.zero_grad()
         logits = torch.cat([ht @ w_old.T + b_old, ht @ w_new.T + b_new], dim=1)
         loss = loss_fn(logits, yt)
         loss.backward()
         opt.step()
-
-    shifts = _calibrate_bias(ht @ w_old.T + b_old, ht @ w_new.detach().T + b_new.detach(), yt, len(base.classes),
+    shifts = _calibrate_bias(ht @ w_old.T + b_old, ht @ w_new.detach().T + b_new.detach(), yt, len(b_old),
                              false_win_share)  # fmt: skip
     with torch.no_grad():
         b_new -= torch.from_numpy(shifts)
-    net = copy.deepcopy(base.net)
-    head = nn.Linear(w_old.shape[1], len(classes))
+    net = copy.deepcopy(base)
+    head = nn.Linear(w_old.shape[1], len(b_old) + n_new)
     with torch.no_grad():
         head.weight.copy_(torch.cat([w_old, w_new.detach()]))
         head.bias.copy_(torch.cat([b_old, b_new.detach()]))
-    net.head[-1] = head
+    net.head[-1] = head  # type: ignore[index]
     net.eval()
-    meta = copy.deepcopy(base.meta)
-    meta["extended"] = {"base_classes": list(base.classes), "new_classes": list(new), "seed": seed,
-                        "clips_per_new_class": clips, "replay_clips_per_class": replay_clips, "steps": steps,
-                        "final_loss": round(float(loss.detach()), 4), "false_win_share": false_win_share,
-                        "bias_shifts": [round(float(x), 4) for x in shifts]}  # fmt: skip
-    model = GestureModel(net, classes, base.feature_set, base.mean, base.std, meta)
-    windows = {c: int(n) for c, n in zip(classes, counts, strict=True)}
-    return ExtendResult(model, windows, time.perf_counter() - t0)
+    return net, float(loss.detach()), shifts
 
 
 @torch.inference_mode()

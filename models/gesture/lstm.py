@@ -4,6 +4,10 @@ Architecture (seed 002 §2.2.5): LSTM 64 -> dropout 0.2 -> LSTM 128 -> dropout 0
 (tanh cells) -> dense 64 (ReLU) -> dense 32 (ReLU) -> softmax over the classes. Inputs are
 standardised per feature with the training set's mean and standard deviation, which travel
 in the weights file with the class list, the feature set and the window parameters.
+
+A weights file may hold several such networks trained with different seeds
+(:class:`GestureEnsemble`, ``agribot train gesture --members N``): its class probability is
+the mean of theirs, which lowers the spread a single training seed gives the figures.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import hashlib
 import io
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,7 +28,8 @@ from torch import nn
 from models.gesture.features import FEATURE_SETS, RATE_HZ, WINDOW_SAMPLES
 
 FORMAT = "agribot-gesture-lstm"
-VERSION = 1
+VERSION = 2  # 2: a list of member networks; version-1 files (one network) are still read
+READ_VERSIONS = (1, 2)
 
 
 class GestureLSTM(nn.Module):
@@ -50,11 +56,50 @@ class GestureLSTM(nn.Module):
         return self.head(h[:, -1])
 
 
+class GestureEnsemble(nn.Module):
+    """Several :class:`GestureLSTM` members, each with its own input standardisation, as one
+    network. Shape: (N, T, F) *raw* (unstandardised) features -> (N, C) log of the members'
+    mean class probability, so that its softmax is that mean (seed 002's softmax output,
+    averaged over members trained with different seeds).
+
+    ``mean``, ``std``: (M, F) each member's training statistics.
+    """
+
+    def __init__(self, nets: Sequence[GestureLSTM], mean: np.ndarray, std: np.ndarray) -> None:
+        super().__init__()
+        if len(nets) < 2 or mean.shape != std.shape or mean.shape[0] != len(nets):
+            raise ValueError(f"an ensemble needs >= 2 networks with one (F,) mean and std each, got "
+                             f"{len(nets)} and {mean.shape}, {std.shape}")  # fmt: skip
+        self.members = nn.ModuleList(nets)
+        self.register_buffer("mean", torch.from_numpy(np.asarray(mean, np.float32)))
+        self.register_buffer("inv_std", torch.from_numpy((1.0 / np.asarray(std, np.float64)).astype(np.float32)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Log mean probability (the ensemble's logits: softmax of them is the mean probability)."""
+        p = torch.stack([torch.softmax(net((x - self.mean[i]) * self.inv_std[i]), dim=-1)
+                         for i, net in enumerate(self.members)]).mean(dim=0)  # fmt: skip
+        return torch.log(p.clamp_min(1e-30))
+
+
+class _Standardised(nn.Module):
+    """One network behind its training statistics. Shape: (N, T, F) raw features -> (N, C) logits."""
+
+    def __init__(self, net: GestureLSTM, mean: np.ndarray, std: np.ndarray) -> None:
+        super().__init__()
+        self.net = net
+        self.register_buffer("mean", torch.from_numpy(np.asarray(mean, np.float32)))
+        self.register_buffer("inv_std", torch.from_numpy((1.0 / np.asarray(std, np.float64)).astype(np.float32)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net((x - self.mean) * self.inv_std)
+
+
 @dataclass
 class GestureModel:
-    """A trained network with everything needed to use it."""
+    """A trained network (or :class:`GestureEnsemble`) with everything needed to use it. An
+    ensemble standardises inside the network: its ``mean`` is 0 and ``std`` 1."""
 
-    net: GestureLSTM
+    net: GestureLSTM | GestureEnsemble
     classes: tuple[str, ...]
     feature_set: str
     mean: np.ndarray  # (F,)
@@ -86,6 +131,46 @@ class GestureModel:
     def streaming(self, backend: str | None = None) -> StreamingClassifier:
         """A classifier specialised for streaming (onnxruntime, else TorchScript)."""
         return StreamingClassifier(self, backend)
+
+    def raw_net(self) -> nn.Module:
+        """The network with its input standardisation inside: (N, T, F) feature columns as
+        :func:`models.gesture.features.window_features` gives them -> (N, C) logits (an
+        ensemble's: log mean probability). What ``agribot export`` writes."""
+        if isinstance(self.net, GestureEnsemble):
+            return self.net
+        return _Standardised(self.net, self.mean, self.std)
+
+    def members(self) -> list[GestureModel]:
+        """The single networks: this model itself, or each of an ensemble's members (with its
+        own statistics and this model's classes and meta)."""
+        if not isinstance(self.net, GestureEnsemble):
+            return [self]
+        ens = self.net
+        mean = ens.mean.numpy().astype(np.float64)
+        std = (1.0 / ens.inv_std.numpy()).astype(np.float64)
+        return [GestureModel(net, self.classes, self.feature_set, mean[i], std[i], self.meta)  # type: ignore[arg-type]
+                for i, net in enumerate(ens.members)]  # fmt: skip
+
+
+def ensemble(models: Sequence[GestureModel], meta: dict[str, Any] | None = None) -> GestureModel:
+    """One model whose class probability is the mean of ``models``' (single networks of the
+    same classes and feature set); ``meta`` (default the first's). One model is returned as is."""
+    if not models:
+        raise ValueError("an ensemble needs at least one model")
+    singles = [m for model in models for m in model.members()]
+    first = singles[0]
+    for m in singles[1:]:
+        if m.classes != first.classes or m.feature_set != first.feature_set:
+            raise ValueError(f"ensemble members differ: classes {m.classes} / {first.classes}, "
+                             f"features {m.feature_set} / {first.feature_set}")  # fmt: skip
+    meta = dict(first.meta if meta is None else meta)
+    if len(singles) == 1:
+        return GestureModel(first.net, first.classes, first.feature_set, first.mean, first.std, meta)
+    net = GestureEnsemble([m.net for m in singles], np.stack([m.mean for m in singles]),  # type: ignore[misc]
+                          np.stack([m.std for m in singles]))  # fmt: skip
+    net.eval()
+    n = len(first.columns)
+    return GestureModel(net, first.classes, first.feature_set, np.zeros(n), np.ones(n), meta)
 
 
 BACKENDS = ("onnxruntime", "torchscript", "eager")
@@ -197,8 +282,11 @@ class GestureWeightsError(RuntimeError):
 
 
 def save_model(model: GestureModel, path: str | os.PathLike[str]) -> None:
-    """Write ``model`` to ``path`` (a torch file of tensors, strings and numbers only)."""
+    """Write ``model`` to ``path`` (a torch file of tensors, strings and numbers only): one
+    entry of state dict, mean and std per member network."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
+    members = [{"state_dict": m.net.state_dict(), "mean": torch.from_numpy(m.mean.astype(np.float32)),
+                "std": torch.from_numpy(m.std.astype(np.float32))} for m in model.members()]  # fmt: skip
     torch.save(
         {
             "format": FORMAT,
@@ -207,9 +295,7 @@ def save_model(model: GestureModel, path: str | os.PathLike[str]) -> None:
             "feature_set": model.feature_set,
             "window_samples": WINDOW_SAMPLES,
             "rate_hz": RATE_HZ,
-            "mean": torch.from_numpy(model.mean.astype(np.float32)),
-            "std": torch.from_numpy(model.std.astype(np.float32)),
-            "state_dict": model.net.state_dict(),
+            "members": members,
             "meta": model.meta,
         },
         path,
@@ -234,9 +320,9 @@ def load_model(path: str | os.PathLike[str], known_classes: set[str] | None = No
                                   f"{type(exc).__name__}: {exc}") from None  # fmt: skip
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise GestureWeightsError(f"gesture weights file {path} is not an {FORMAT} file")
-    if blob.get("version") != VERSION:
+    if blob.get("version") not in READ_VERSIONS:
         raise GestureWeightsError(f"gesture weights file {path} has version {blob.get('version')}, "
-                                  f"this code reads version {VERSION}")  # fmt: skip
+                                  f"this code reads versions {', '.join(map(str, READ_VERSIONS))}")  # fmt: skip
     classes = tuple(blob["classes"])
     if blob.get("window_samples") != WINDOW_SAMPLES or float(blob.get("rate_hz", 0)) != RATE_HZ:
         raise GestureWeightsError(
@@ -253,17 +339,28 @@ def load_model(path: str | os.PathLike[str], known_classes: set[str] | None = No
     if feature_set not in FEATURE_SETS:
         raise GestureWeightsError(f"gesture weights file {path} uses unknown feature set {feature_set!r}")
     n_features = len(FEATURE_SETS[feature_set])
+    entries = blob["members"] if blob["version"] >= 2 else [blob]  # version 1: one network at the top level
+    if not isinstance(entries, list) or not entries:
+        raise GestureWeightsError(f"gesture weights file {path} holds no network")
+    meta = dict(blob.get("meta", {}))
+    models = [_member(path, entry, classes, feature_set, n_features, meta) for entry in entries]
+    return ensemble(models, meta)
+
+
+def _member(path: Path, entry: dict[str, Any], classes: tuple[str, ...], feature_set: str, n_features: int,
+            meta: dict[str, Any]) -> GestureModel:  # fmt: skip
+    """One member network of a weights file, checked against its classes and features."""
     net = GestureLSTM(n_features, len(classes))
     try:
-        net.load_state_dict(blob["state_dict"])
-    except (RuntimeError, KeyError) as exc:
+        net.load_state_dict(entry["state_dict"])
+        mean, std = entry["mean"].numpy().astype(np.float64), entry["std"].numpy().astype(np.float64)
+    except (RuntimeError, KeyError, AttributeError) as exc:
         raise GestureWeightsError(
             f"gesture weights file {path} does not fit the network for {len(classes)} classes and "
-            f"{n_features} features: {str(exc).splitlines()[0]}"
+            f"{n_features} features: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
         ) from None
     net.eval()
-    mean, std = blob["mean"].numpy().astype(np.float64), blob["std"].numpy().astype(np.float64)
     if mean.shape != (n_features,) or std.shape != (n_features,):
         raise GestureWeightsError(f"gesture weights file {path} has feature statistics of shape "
                                   f"{mean.shape}, expected ({n_features},)")  # fmt: skip
-    return GestureModel(net, classes, feature_set, mean, std, dict(blob.get("meta", {})))
+    return GestureModel(net, classes, feature_set, mean, std, meta)

@@ -18,7 +18,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +28,7 @@ from torch import nn
 
 from agribot.gestures import GESTURES
 from models.gesture.features import FEATURE_NAMES, FEATURE_SETS
-from models.gesture.lstm import GestureLSTM, GestureModel, save_model
+from models.gesture.lstm import GestureLSTM, GestureModel, ensemble, save_model
 from models.gesture.realtrain import TEMPO_RANGE
 from models.gesture.swing import SWING_WINDOW_S
 from models.gesture.synth import WindowSet, build_windows
@@ -64,6 +64,14 @@ class TrainConfig:
     real_tempo: tuple[float, float] = TEMPO_RANGE  # speed-up range of the real views (> 1: faster than recorded)
     hidden_arm_windows: bool = False  # train (and calibrate) on windows with an elbow hidden low as well
     #   (features.arms_readable); the shipped weights were not: both elbows seen
+    members: int = 1  # networks trained with seeds seed, seed + 1, ...; their mean probability (lstm.GestureEnsemble)
+
+    def member_configs(self) -> list[TrainConfig]:
+        """One recipe per member network: this one with seed ``seed + i`` (its own synthetic
+        people, real views, initial weights and batches)."""
+        if self.members < 1:
+            raise ValueError(f"members must be >= 1, got {self.members}")
+        return [replace(self, seed=self.seed + i, members=1) for i in range(self.members)]
 
 
 @dataclass
@@ -159,6 +167,43 @@ def fit(data: WindowSet, config: TrainConfig, log: Callable[[str], None] | None 
     return TrainResult(model, history, best_epoch, time.perf_counter() - t0)
 
 
+def train_network(classes: Sequence[str], config: TrainConfig, root: str | os.PathLike[str] | None = None,
+                  log: Callable[[str], None] | None = None) -> tuple[TrainResult, dict[str, Any]]:
+    """One network of the recipe ``config`` (one seed): its synthetic windows and real views of
+    UTD-MHAD s1-s5 (``root``: the data folder, default ``$AGRIBOT_DATA``), fitted by :func:`fit`;
+    with the facts of that training for the weights' meta. Raises
+    :class:`models.gesture.realtrain.RealDataMissingError` without the real clips."""
+    from models.gesture.realtrain import real_windows
+
+    t0 = time.perf_counter()
+    data = build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
+                         config.stride, stream_seconds=config.stream_seconds,
+                         hard_negative_clips=config.hard_negative_clips,
+                         hidden_low=config.hidden_arm_windows)  # fmt: skip
+    n_synth = len(data.labels)
+    if config.real_copies > 0:
+        data = concat_windows(data, real_windows(tuple(classes), config.seed, config.real_copies, config.stride,
+                                                 root, **real_view_options(config)))  # fmt: skip
+    gen_s = time.perf_counter() - t0
+    print(f"generated {n_synth} synthetic windows from {config.clips_per_class} clips/class "
+          f"x {len(classes)} classes, {config.subjects} subjects, and {len(data.labels) - n_synth} windows "
+          f"of real UTD-MHAD s1-s5 motion in {gen_s:.1f} s")  # fmt: skip
+    result = fit(data, config, log)
+    hist = result.history[result.best_epoch - 1]
+    facts = {
+        "seed": config.seed,
+        "windows": len(data.labels),
+        "real_windows": len(data.labels) - n_synth,
+        "class_counts": dict(zip(classes, np.bincount(data.labels, minlength=len(classes)).tolist(), strict=True)),
+        "epochs_run": len(result.history),
+        "best_epoch": result.best_epoch,
+        "val_loss": hist["val_loss"],
+        "val_acc": hist["val_acc"],
+        "train_seconds": round(result.seconds + gen_s, 1),
+    }  # fmt: skip
+    return result, facts
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="agribot train gesture", description=__doc__.splitlines()[0])
     d = TrainConfig()
@@ -191,6 +236,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--hidden-arm-windows", action="store_true",
                    help="also train and calibrate on windows with one elbow hidden low (behind foliage); the "
                         "recogniser reads them either way (models/gesture/features.py: arms_readable)")
+    p.add_argument("--members", type=int, default=d.members,
+                   help="train this many networks with seeds --seed, --seed + 1, ... and ship their mean class "
+                        "probability (one weights file; each member costs a training, the streaming update about "
+                        "0.1 ms more per member)")
     p.add_argument("--data", type=Path, default=None, help="real data folder (default $AGRIBOT_DATA or ../shared/data)")
     p.add_argument("--classes", nargs="+", default=None,
                    help="gesture classes (default: the whole registered vocabulary)")
@@ -255,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                          real_command_factor=args.real_command_factor,
                          real_arm_yaw=args.real_arm_yaw, real_arm_lift=args.real_arm_lift,
                          real_arm_style_for=args.real_arm_style_for, real_tempo=tuple(args.real_tempo),
-                         hidden_arm_windows=args.hidden_arm_windows)  # fmt: skip
+                         hidden_arm_windows=args.hidden_arm_windows, members=args.members)  # fmt: skip
     if args.cross_subject:
         return _cross_subject_main(args, config, classes, argv)
     if args.calibrate_only or args.card_only:
@@ -270,50 +319,37 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_card(args.out.with_suffix(".md"), meta, load_model(args.out).classes, metrics)
         print(f"wrote {args.out.with_suffix('.md')}")
         return 0
-    log = None if args.quiet else print
-    t0 = time.perf_counter()
-    data = build_windows(classes, config.clips_per_class, config.seed, "train", config.subjects,
-                         config.stride, stream_seconds=config.stream_seconds,
-                         hard_negative_clips=config.hard_negative_clips,
-                         hidden_low=config.hidden_arm_windows)  # fmt: skip
-    n_synth = len(data.labels)
-    if config.real_copies > 0:
-        from models.gesture.realtrain import RealDataMissingError, real_windows
+    from models.gesture.realtrain import RealDataMissingError
 
+    log = None if args.quiet else print
+    trained: list[tuple[TrainResult, dict[str, Any]]] = []
+    for i, member in enumerate(config.member_configs()):
+        if config.members > 1:
+            print(f"member {i + 1}/{config.members} (seed {member.seed})")
         try:
-            real = real_windows(classes, config.seed, config.real_copies, config.stride, args.data,
-                                **real_view_options(config))
+            trained.append(train_network(classes, member, args.data, log))
         except RealDataMissingError as exc:
             print(f"agribot train gesture: {exc}", file=sys.stderr)
             return 2
-        data = concat_windows(data, real)
-    gen_s = time.perf_counter() - t0
-    print(f"generated {n_synth} synthetic windows from {config.clips_per_class} clips/class "
-          f"x {len(classes)} classes, {config.subjects} subjects, and {len(data.labels) - n_synth} windows "
-          f"of real UTD-MHAD s1-s5 motion in {gen_s:.1f} s")  # fmt: skip
-    result = fit(data, config, log)
-    hist = result.history[result.best_epoch - 1]
+    facts = [f for _, f in trained]
     meta = {
         "command": reproducing_command(argv),
         "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        **facts[0],
         "seed": config.seed,
         "config": config.__dict__,
-        "windows": len(data.labels),
-        "real_windows": len(data.labels) - n_synth,
         "real_split": {"train": "UTD-MHAD s1-s5 (all 27 actions)", "evaluation_only": "UTD-MHAD s6-s8, UTKinect"},
-        "class_counts": dict(zip(classes, np.bincount(data.labels, minlength=len(classes)).tolist(), strict=True)),
-        "epochs_run": len(result.history),
-        "best_epoch": result.best_epoch,
-        "val_loss": hist["val_loss"],
-        "val_acc": hist["val_acc"],
-        "train_seconds": round(result.seconds + gen_s, 1),
+        "train_seconds": round(sum(f["train_seconds"] for f in facts), 1),
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip() + f", torch {torch.__version__}",
         "features": [FEATURE_NAMES[i] for i in FEATURE_SETS[config.feature_set]],
     }  # fmt: skip
-    result.model.meta = meta
-    save_model(result.model, args.out)
-    print(f"best epoch {result.best_epoch}/{len(result.history)}: val_loss {hist['val_loss']:.4f} "
-          f"val_acc {hist['val_acc']:.4f}; wrote {args.out}")  # fmt: skip
+    if config.members > 1:
+        meta["members"] = facts
+    save_model(ensemble([r.model for r, _ in trained], meta), args.out)
+    for f in facts:
+        print(f"seed {f['seed']}: best epoch {f['best_epoch']}/{f['epochs_run']}: val_loss {f['val_loss']:.4f} "
+              f"val_acc {f['val_acc']:.4f}")  # fmt: skip
+    print(f"wrote {args.out}")
     if not args.no_calibrate:
         meta = _calibrate(args.out, argv, args.real_folds)
     metrics: dict[str, object] = {}
@@ -405,7 +441,8 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     that subject's real clips (:mod:`models.gesture.crossfit`), with ``config``; each gets
     ``streaming_meta`` (the calibrated streaming it is streamed with) and ``held_out_subject``
     in its meta and is saved as ``out_dir/fold_s<subject>.pt``. Returns subject -> weights
-    path. The synthetic windows are made once, for every fold."""
+    path. The synthetic windows are made once per member seed, for every fold; with
+    ``config.members`` > 1 each fold is an ensemble of that many networks."""
     from models.gesture.crossfit import fold_subjects
     from models.gesture.real import TRAIN_SUBJECTS
     from models.gesture.realtrain import real_windows
@@ -415,28 +452,34 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     for s in held_out:
         fold_subjects(s)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    synth = build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
-                          config.stride, stream_seconds=config.stream_seconds,
-                          hard_negative_clips=config.hard_negative_clips,
-                          hidden_low=config.hidden_arm_windows)  # fmt: skip
-    if log is not None:
-        log(f"{len(synth.labels)} synthetic windows in {time.perf_counter() - t0:.0f} s")
+    nets: dict[int, list[GestureModel]] = {s: [] for s in held_out}
+    epochs: dict[int, list[int]] = {s: [] for s in held_out}
+    for member in config.member_configs():
+        t0 = time.perf_counter()
+        synth = build_windows(tuple(classes), member.clips_per_class, member.seed, "train", member.subjects,
+                              member.stride, stream_seconds=member.stream_seconds,
+                              hard_negative_clips=member.hard_negative_clips,
+                              hidden_low=member.hidden_arm_windows)  # fmt: skip
+        if log is not None:
+            log(f"{len(synth.labels)} synthetic windows (seed {member.seed}) in {time.perf_counter() - t0:.0f} s")
+        for s in held_out:
+            t1 = time.perf_counter()
+            real = real_windows(tuple(classes), member.seed, member.real_copies, member.stride, root,
+                                subjects=fold_subjects(s), **real_view_options(member))
+            result = fit(concat_windows(synth, real), member)
+            nets[s].append(result.model)
+            epochs[s].append(result.best_epoch)
+            if log is not None:
+                log(f"fold without s{s}: {len(real.labels)} real windows of {fold_subjects(s)}, best epoch "
+                    f"{result.best_epoch}/{len(result.history)}, {time.perf_counter() - t1:.0f} s")  # fmt: skip
     paths: dict[int, Path] = {}
     for s in held_out:
-        t1 = time.perf_counter()
-        real = real_windows(tuple(classes), config.seed, config.real_copies, config.stride, root,
-                            subjects=fold_subjects(s), **real_view_options(config))
-        result = fit(concat_windows(synth, real), config)
-        result.model.meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
-                             "config": dict(config.__dict__), "seed": config.seed,
-                             "best_epoch": result.best_epoch,
-                             "streaming": copy.deepcopy(dict(streaming_meta))}  # fmt: skip
+        meta = {"held_out_subject": s, "real_train_subjects": list(fold_subjects(s)),
+                "config": dict(config.__dict__), "seed": config.seed,
+                "best_epoch": epochs[s][0] if len(epochs[s]) == 1 else epochs[s],
+                "streaming": copy.deepcopy(dict(streaming_meta))}  # fmt: skip
         paths[s] = out_dir / f"fold_s{s}.pt"
-        save_model(result.model, paths[s])
-        if log is not None:
-            log(f"fold without s{s}: {len(real.labels)} real windows of {fold_subjects(s)}, best epoch "
-                f"{result.best_epoch}/{len(result.history)}, {time.perf_counter() - t1:.0f} s")  # fmt: skip
+        save_model(ensemble(nets[s], meta), paths[s])
     return paths
 
 
@@ -552,6 +595,20 @@ def _calibrate(out: Path, argv: Sequence[str] | None, real_folds: Path | None = 
     return model.meta
 
 
+def _ensemble_lines(meta: dict) -> list[str]:
+    """The model card's line on an ensemble's members (none for one network)."""
+    members = meta.get("members")
+    if not members:
+        return []
+    seeds = ", ".join(str(m["seed"]) for m in members)
+    epochs = ", ".join(str(m["best_epoch"]) for m in members)
+    acc = ", ".join(f"{m['val_acc']:.3f}" for m in members)
+    return [f"- Ensemble of {len(members)} networks of this recipe, trained with seeds {seeds} (each its own "
+            f"synthetic people, real views, initial weights and batches; `--members`): the class probability is "
+            f"their mean (`models/gesture/lstm.py`: `GestureEnsemble`). Best epochs {epochs}; validation accuracy "
+            f"{acc}; the data line below is the first member's."]  # fmt: skip
+
+
 def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) -> None:
     """The model card beside the weights: classes, data, command, metrics, date."""
     cfg = meta["config"]
@@ -561,6 +618,7 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
         f"- Trained: {meta['date']} on {meta['machine']} in {meta['train_seconds']} s "
         f"({meta['epochs_run']} epochs, best {meta['best_epoch']}).",
         f"- Command: `{meta['command'].strip()}` (deterministic for a seed on one CPU).",
+        *_ensemble_lines(meta),
         f"- Classes ({len(classes)}): {', '.join(f'`{c}`' for c in classes)}.",
         "- Input: 1 s window at 10 Hz of COCO-17 robot-frame skeletons -> "
         f"{len(meta['features'])} features per sample (feature set `{cfg['feature_set']}`, "
