@@ -167,6 +167,14 @@ def fit(data: WindowSet, config: TrainConfig, log: Callable[[str], None] | None 
     return TrainResult(model, history, best_epoch, time.perf_counter() - t0)
 
 
+def synthetic_windows(classes: Sequence[str], config: TrainConfig) -> WindowSet:
+    """The recipe's synthetic training windows (training-split people, ``config.seed``)."""
+    return build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
+                         config.stride, stream_seconds=config.stream_seconds,
+                         hard_negative_clips=config.hard_negative_clips,
+                         hidden_low=config.hidden_arm_windows)  # fmt: skip
+
+
 def train_network(classes: Sequence[str], config: TrainConfig, root: str | os.PathLike[str] | None = None,
                   log: Callable[[str], None] | None = None) -> tuple[TrainResult, dict[str, Any]]:
     """One network of the recipe ``config`` (one seed): its synthetic windows and real views of
@@ -176,10 +184,7 @@ def train_network(classes: Sequence[str], config: TrainConfig, root: str | os.Pa
     from models.gesture.realtrain import real_windows
 
     t0 = time.perf_counter()
-    data = build_windows(tuple(classes), config.clips_per_class, config.seed, "train", config.subjects,
-                         config.stride, stream_seconds=config.stream_seconds,
-                         hard_negative_clips=config.hard_negative_clips,
-                         hidden_low=config.hidden_arm_windows)  # fmt: skip
+    data = synthetic_windows(classes, config)
     n_synth = len(data.labels)
     if config.real_copies > 0:
         data = concat_windows(data, real_windows(tuple(classes), config.seed, config.real_copies, config.stride,
@@ -456,10 +461,7 @@ def train_folds(config: TrainConfig, classes: Sequence[str], streaming_meta: Map
     epochs: dict[int, list[int]] = {s: [] for s in held_out}
     for member in config.member_configs():
         t0 = time.perf_counter()
-        synth = build_windows(tuple(classes), member.clips_per_class, member.seed, "train", member.subjects,
-                              member.stride, stream_seconds=member.stream_seconds,
-                              hard_negative_clips=member.hard_negative_clips,
-                              hidden_low=member.hidden_arm_windows)  # fmt: skip
+        synth = synthetic_windows(classes, member)
         if log is not None:
             log(f"{len(synth.labels)} synthetic windows (seed {member.seed}) in {time.perf_counter() - t0:.0f} s")
         for s in held_out:
