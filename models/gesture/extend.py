@@ -33,7 +33,7 @@ import torch
 from torch import nn
 
 from agribot.gestures import GESTURES
-from models.gesture.lstm import GestureModel, ensemble
+from models.gesture.lstm import GestureLSTM, GestureModel, ensemble
 from models.gesture.synth import build_windows
 
 STEPS = 400  # full-batch Adam steps for the new rows
@@ -121,14 +121,14 @@ def extend(base: GestureModel, new_classes: Sequence[str], seed: int = 0, clips:
     return ExtendResult(ensemble(grown, meta), windows, time.perf_counter() - t0)
 
 
-def _new_rows(base: nn.Module, ht: torch.Tensor, yt: torch.Tensor, weight: torch.Tensor, n_new: int, seed: int,
-              steps: int, false_win_share: float) -> tuple[nn.Module, float, np.ndarray]:  # fmt: skip
+def _new_rows(base: GestureLSTM, ht: torch.Tensor, yt: torch.Tensor, weight: torch.Tensor, n_new: int, seed: int,
+              steps: int, false_win_share: float) -> tuple[GestureLSTM, float, np.ndarray]:  # fmt: skip
     """One network with ``n_new`` output rows more, fitted on its last hidden layer's features
     ``ht`` (N, H) of windows labelled ``yt`` (N,) with class weights ``weight``; the old rows
     frozen, each new row's bias then lowered (:func:`_calibrate_bias`). Returns the network, the
     final loss and the bias shifts (n_new,)."""
     torch.manual_seed(seed)
-    last: nn.Linear = base.head[-1]  # type: ignore[index]
+    last: nn.Linear = base.head[-1]  # type: ignore[assignment]
     w_old, b_old = last.weight.detach().clone(), last.bias.detach().clone()
     w_new = nn.Parameter(torch.zeros(n_new, w_old.shape[1]))
     b_new = nn.Parameter(torch.full((n_new,), float(b_old.min())))
@@ -150,7 +150,7 @@ def _new_rows(base: nn.Module, ht: torch.Tensor, yt: torch.Tensor, weight: torch
     with torch.no_grad():
         head.weight.copy_(torch.cat([w_old, w_new.detach()]))
         head.bias.copy_(torch.cat([b_old, b_new.detach()]))
-    net.head[-1] = head  # type: ignore[index]
+    net.head[-1] = head
     net.eval()
     return net, float(loss.detach()), shifts
 

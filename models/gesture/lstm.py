@@ -56,32 +56,7 @@ class GestureLSTM(nn.Module):
         return self.head(h[:, -1])
 
 
-class GestureEnsemble(nn.Module):
-    """Several :class:`GestureLSTM` members, each with its own input standardisation, as one
-    network. Shape: (N, T, F) *raw* (unstandardised) features -> (N, C) log of the members'
-    mean class probability, so that its softmax is that mean (seed 002's softmax output,
-    averaged over members trained with different seeds).
-
-    ``mean``, ``std``: (M, F) each member's training statistics.
-    """
-
-    def __init__(self, nets: Sequence[GestureLSTM], mean: np.ndarray, std: np.ndarray) -> None:
-        super().__init__()
-        if len(nets) < 2 or mean.shape != std.shape or mean.shape[0] != len(nets):
-            raise ValueError(f"an ensemble needs >= 2 networks with one (F,) mean and std each, got "
-                             f"{len(nets)} and {mean.shape}, {std.shape}")  # fmt: skip
-        self.members = nn.ModuleList(nets)
-        self.register_buffer("mean", torch.from_numpy(np.asarray(mean, np.float32)))
-        self.register_buffer("inv_std", torch.from_numpy((1.0 / np.asarray(std, np.float64)).astype(np.float32)))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Log mean probability (the ensemble's logits: softmax of them is the mean probability)."""
-        p = torch.stack([torch.softmax(net((x - self.mean[i]) * self.inv_std[i]), dim=-1)
-                         for i, net in enumerate(self.members)]).mean(dim=0)  # fmt: skip
-        return torch.log(p.clamp_min(1e-30))
-
-
-class _Standardised(nn.Module):
+class Standardised(nn.Module):
     """One network behind its training statistics. Shape: (N, T, F) raw features -> (N, C) logits."""
 
     def __init__(self, net: GestureLSTM, mean: np.ndarray, std: np.ndarray) -> None:
@@ -92,6 +67,24 @@ class _Standardised(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net((x - self.mean) * self.inv_std)
+
+
+class GestureEnsemble(nn.Module):
+    """Several :class:`GestureLSTM` members, each behind its own input standardisation
+    (:class:`Standardised`), as one network. Shape: (N, T, F) *raw* (unstandardised) features
+    -> (N, C) log of the members' mean class probability, so that its softmax is that mean
+    (seed 002's softmax output, averaged over members trained with different seeds)."""
+
+    def __init__(self, members: Sequence[Standardised]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError(f"an ensemble needs >= 2 networks, got {len(members)}")
+        self.members = nn.ModuleList(members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Log mean probability (the ensemble's logits: softmax of them is the mean probability)."""
+        p = torch.stack([torch.softmax(m(x), dim=-1) for m in self.members]).mean(dim=0)
+        return torch.log(p.clamp_min(1e-30))
 
 
 @dataclass
@@ -138,18 +131,16 @@ class GestureModel:
         ensemble's: log mean probability). What ``agribot export`` writes."""
         if isinstance(self.net, GestureEnsemble):
             return self.net
-        return _Standardised(self.net, self.mean, self.std)
+        return Standardised(self.net, self.mean, self.std)
 
     def members(self) -> list[GestureModel]:
         """The single networks: this model itself, or each of an ensemble's members (with its
         own statistics and this model's classes and meta)."""
         if not isinstance(self.net, GestureEnsemble):
             return [self]
-        ens = self.net
-        mean = ens.mean.numpy().astype(np.float64)
-        std = (1.0 / ens.inv_std.numpy()).astype(np.float64)
-        return [GestureModel(net, self.classes, self.feature_set, mean[i], std[i], self.meta)  # type: ignore[arg-type]
-                for i, net in enumerate(ens.members)]  # fmt: skip
+        return [GestureModel(m.net, self.classes, self.feature_set, m.mean.numpy().astype(np.float64),
+                             (1.0 / m.inv_std.numpy()).astype(np.float64), self.meta)
+                for m in self.net.members]  # fmt: skip
 
 
 def ensemble(models: Sequence[GestureModel], meta: dict[str, Any] | None = None) -> GestureModel:
@@ -166,8 +157,7 @@ def ensemble(models: Sequence[GestureModel], meta: dict[str, Any] | None = None)
     meta = dict(first.meta if meta is None else meta)
     if len(singles) == 1:
         return GestureModel(first.net, first.classes, first.feature_set, first.mean, first.std, meta)
-    net = GestureEnsemble([m.net for m in singles], np.stack([m.mean for m in singles]),  # type: ignore[misc]
-                          np.stack([m.std for m in singles]))  # fmt: skip
+    net = GestureEnsemble([Standardised(m.net, m.mean, m.std) for m in singles])  # type: ignore[arg-type]
     net.eval()
     n = len(first.columns)
     return GestureModel(net, first.classes, first.feature_set, np.zeros(n), np.ones(n), meta)
