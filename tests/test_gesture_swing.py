@@ -129,6 +129,33 @@ def test_both_hands_up_and_waving_read_by_rule_with_an_elbow_hidden() -> None:
     assert overhead_class(classes) == 2 and GESTURES[classes[2]].command == "emergency_stop"
 
 
+def test_an_overhead_wave_at_the_side_edge_is_read_from_glimpses_of_the_outer_hand() -> None:
+    """A bystander at the image's side edge (issue 14, eval seeds 136234-136624): his outer hand
+    swings in and out of the image. Seen raised on 4 of every 10 samples and out of the image
+    (NaN) on the rest, it counts as up; seen low once, or raised too rarely, or never seen (the
+    hanging arm of a one-hand wave out of the image), it does not."""
+    from models.gesture.swing import OVERHEAD_GLIMPSE, overhead_wave
+
+    def flicker(seen: np.ndarray, z: float | None = None) -> np.ndarray:
+        w = _overhead_window(hide=Joint.RIGHT_ELBOW)
+        if z is not None:
+            w[0, seen, Joint.RIGHT_WRIST, 2] = z
+        w[0, ~seen, Joint.RIGHT_WRIST, :3], w[0, ~seen, Joint.RIGHT_WRIST, 3] = np.nan, 0.0
+        return w
+
+    four_of_ten = np.arange(T) % 5 < 2
+    assert overhead_wave(flicker(four_of_ten))[0]
+    low_once = flicker(four_of_ten)
+    low_once[0, np.flatnonzero(four_of_ten)[-1], Joint.RIGHT_WRIST, 2] = 0.9  # dropped to the hip once
+    assert not overhead_wave(low_once)[0]
+    rare = np.arange(T) % 10 < int(OVERHEAD_GLIMPSE * 10) - 1
+    assert not overhead_wave(flicker(rare))[0]
+    assert not overhead_wave(flicker(np.zeros(T, dtype=bool)))[0]  # never seen: one hand up, not the stop
+    occluded = flicker(four_of_ten)
+    occluded[0, ~four_of_ten, Joint.RIGHT_WRIST, :3] = (3.5, -0.3, 1.9)  # in the image, behind something
+    assert not overhead_wave(occluded)[0]  # only a hand out of the image is assumed where it was seen
+
+
 def test_a_slow_overhead_wave_is_read_over_the_swing_checks_1_5_s() -> None:
     """Eval seed 124084: a bystander's slow both-hands wave (there at 0.75 of the usual tempo; here
     1 Hz) reverses once in 1 s; over the 1.5 s the recogniser passes it reverses twice. The hands

@@ -179,6 +179,7 @@ def allowed(counts: np.ndarray, arms: np.ndarray) -> np.ndarray:
 OVERHEAD_SEEN = 0.6  # share of the window's samples both wrists must be seen raised in
 OVERHEAD_BELOW = 0.05  # [m] a wrist at most this far below the highest seen shoulder counts as raised
 OVERHEAD_SWING_M = 0.06  # [m] reversal threshold of a raised wrist's sideways motion in the view plane
+OVERHEAD_GLIMPSE = 0.3  # share of the window's samples a wrist flickering out of the image must be seen raised in
 
 
 def overhead_wave(windows: np.ndarray) -> np.ndarray:
@@ -192,6 +193,11 @@ def overhead_wave(windows: np.ndarray) -> np.ndarray:
     shoulder (less :data:`OVERHEAD_BELOW`) in at least :data:`OVERHEAD_SEEN` of the samples, and
     one of them reversing its sideways motion -- horizontal, across the line of sight, so no
     shoulder line is needed -- at least :data:`SWING_REVERSALS` times by :data:`OVERHEAD_SWING_M`.
+    A bystander at the image's side edge swings his outer hand in and out of the image (issue 14:
+    4 of the 5 emergency stops missed on eval seeds 136090-136629, about 3 m away at 23-26°): a
+    wrist *out of the image* (non-finite) on a sample counts as raised there when, in the last
+    1 s, it is seen raised on at least :data:`OVERHEAD_GLIMPSE` of the samples and never seen below
+    the raise line (a hanging arm of a one-hand wave is seen low, or never seen, and stays down).
     (N, T', 17, 4) robot frame -> (N,) bool. The hands must be up in the last
     :data:`~models.gesture.features.WINDOW_SAMPLES` samples (the network's 1 s window); the
     reversals are counted over all T' given, the recogniser passes :data:`SWING_SAMPLES` (1.5 s,
@@ -207,7 +213,12 @@ def overhead_wave(windows: np.ndarray) -> np.ndarray:
     wr = w[:, :, [Joint.LEFT_WRIST, Joint.RIGHT_WRIST]]  # (N, T, 2, 4)
     wr_seen = (wr[..., 3] >= _MIN_CONFIDENCE) & np.isfinite(wr[..., :3]).all(-1)
     raised = wr_seen & (np.where(wr_seen, wr[..., 2], -np.inf) >= top[..., None] - OVERHEAD_BELOW)
-    both_up = (raised[:, -WINDOW_SAMPLES:].all(axis=-1).mean(axis=1) >= OVERHEAD_SEEN)  # (N,)
+    last = raised[:, -WINDOW_SAMPLES:]  # (N, T, 2) the network's 1 s window
+    low = (wr_seen & ~raised)[:, -WINDOW_SAMPLES:].any(axis=1)  # (N, 2) seen below the raise line
+    glimpsed = (last.mean(axis=1) >= OVERHEAD_GLIMPSE) & ~low  # (N, 2) up whenever seen, often enough
+    out = ~np.isfinite(wr[:, -WINDOW_SAMPLES:, :, :3]).all(-1)  # (N, T, 2) out of the image
+    up = last | (out & glimpsed[:, None, :])
+    both_up = up.all(axis=-1).mean(axis=1) >= OVERHEAD_SEEN  # (N,)
     if not both_up.any():
         return both_up
     xy = np.where(wr_seen[..., None], wr[..., :2], 0.0)
