@@ -128,8 +128,10 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "the stale hip beside the seen one, a ring return near a remembered place from tune seed 88, the "
             "ceilings as she leaves the people in view, the brakeable allowance followed, each checked on tune "
             "seeds 0-119); eval seeds 135550-136089 were reported on, then 135876 looked into (the lean slack "
-            "followed, checked on tune seeds 0-119); eval seeds 136090-136629 were reported on (this code), then "
-            "their three steps looked into (none fixed); eval seeds from 136630 were never used")  # fmt: skip
+            "followed, checked on tune seeds 0-119); eval seeds 136090-136629 were reported on, then their three "
+            "steps looked into (none fixed) and their 5 missed emergency stops (the glimpsed outer wrist of the "
+            "overhead rule followed, checked on tune seeds 0-119 of the estop and crossing families); eval seeds "
+            "136630-137169 were reported on (this code); eval seeds from 137170 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
