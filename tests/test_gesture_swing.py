@@ -136,10 +136,8 @@ def test_an_overhead_wave_at_the_side_edge_is_read_from_glimpses_of_the_outer_ha
     hanging arm of a one-hand wave out of the image), it does not."""
     from models.gesture.swing import OVERHEAD_GLIMPSE, overhead_wave
 
-    def flicker(seen: np.ndarray, z: float | None = None) -> np.ndarray:
+    def flicker(seen: np.ndarray) -> np.ndarray:
         w = _overhead_window(hide=Joint.RIGHT_ELBOW)
-        if z is not None:
-            w[0, seen, Joint.RIGHT_WRIST, 2] = z
         w[0, ~seen, Joint.RIGHT_WRIST, :3], w[0, ~seen, Joint.RIGHT_WRIST, 3] = np.nan, 0.0
         return w
 
