@@ -131,7 +131,8 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "followed, checked on tune seeds 0-119); eval seeds 136090-136629 were reported on, then their three "
             "steps looked into (none fixed) and their 5 missed emergency stops (the glimpsed outer wrist of the "
             "overhead rule followed, checked on tune seeds 0-119 of the estop and crossing families); eval seeds "
-            "136630-137169 were reported on (this code); eval seeds from 137170 were never used")  # fmt: skip
+            "136630-137169 and 137170-137709 were reported on (this code); eval seeds from 137710 were never "
+            "used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
