@@ -93,6 +93,29 @@ def test_the_card_says_which_windows_the_weights_were_trained_on(tmp_path: Path)
     assert "the other seen or hidden low" in lines[True] and "elbows seen (" not in lines[True]
 
 
+def test_a_rewritten_card_keeps_its_hand_written_provenance_only_for_the_same_network(tmp_path: Path) -> None:
+    """``--card-only`` / ``--calibrate-only`` re-measure the same network: the card's hand-written
+    sections (from "How these weights were chosen" on) survive; a new training starts afresh."""
+    import copy
+    import json
+
+    from agribot.recognisers.gesture import DEFAULT_WEIGHTS
+    from models.gesture.train import NOTES_HEADING, write_card
+
+    model = load_model(DEFAULT_WEIGHTS)
+    shipped = (Path(DEFAULT_WEIGHTS).parent / "gesture.md").read_text()
+    block = shipped[shipped.index("```\n{") + 4:]
+    metrics = json.loads(block[:block.index("```")])
+    notes = f"{NOTES_HEADING} (honest provenance)\n\nRun 1 was rejected.\n\n## Later\n\nA recalibration.\n"
+    card = tmp_path / "gesture.md"
+    for keep in (True, False):
+        card.write_text("# old generated part\n\n- Macro F1 0.1\n\n" + notes)
+        write_card(card, copy.deepcopy(model.meta), model.classes, metrics, keep_notes=keep)
+        text = card.read_text()
+        assert "Macro F1 0.1" not in text and text.startswith("# Gesture recogniser")
+        assert (notes.strip() in text) is keep and text.count(NOTES_HEADING) == int(keep)
+
+
 def test_members_trains_one_network_per_seed_into_one_file(tmp_path: Path) -> None:
     out = tmp_path / "ens.pt"
     flags = ["--clips-per-class", "3", "--subjects", "4", "--stream-seconds", "0", "--max-epochs", "1",

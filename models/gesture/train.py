@@ -321,7 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.calibrate_only:
             meta = _calibrate(args.out, argv, args.real_folds)
         metrics = {} if args.no_eval else card_metrics(args.out, seed=int(meta["seed"]), minutes=CARD_MINUTES)
-        write_card(args.out.with_suffix(".md"), meta, load_model(args.out).classes, metrics)
+        write_card(args.out.with_suffix(".md"), meta, load_model(args.out).classes, metrics, keep_notes=True)
         print(f"wrote {args.out.with_suffix('.md')}")
         return 0
     from models.gesture.realtrain import RealDataMissingError
@@ -611,8 +611,19 @@ def _ensemble_lines(meta: dict) -> list[str]:
             f"{acc}; the data line below is the first member's."]  # fmt: skip
 
 
-def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) -> None:
-    """The model card beside the weights: classes, data, command, metrics, date."""
+NOTES_HEADING = "## How these weights were chosen"  # a card's hand-written provenance starts here
+
+
+def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict, keep_notes: bool = False) -> None:
+    """The model card beside the weights: classes, data, command, metrics, date. ``keep_notes``
+    (the same network re-measured or recalibrated): the existing card's hand-written sections,
+    from :data:`NOTES_HEADING` on, are kept after the generated ones; a new training starts a
+    new card."""
+    notes = ""
+    if keep_notes and path.exists():
+        old = path.read_text()
+        at = old.find("\n" + NOTES_HEADING)
+        notes = old[at:].lstrip("\n") if at >= 0 else ""
     cfg = meta["config"]
     lines = [
         "# Gesture recogniser: seed-002 LSTM",
@@ -707,6 +718,8 @@ def write_card(path: Path, meta: dict, classes: Sequence[str], metrics: dict) ->
                   f"{metrics.get('command_detection', {}).get('all', float('nan'))}.", ""]  # fmt: skip
         lines += ["## Measured by `agribot eval gesture` (held-out synthetic subjects)", "",
                   "```", json.dumps(metrics, indent=2), "```", ""]  # fmt: skip
+    if notes:
+        lines += [notes.rstrip("\n"), ""]
     path.write_text("\n".join(lines))
 
 
