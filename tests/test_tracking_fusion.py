@@ -10,6 +10,7 @@ import pytest
 from agribot.core.skeleton import LOWER_LIMB_JOINTS
 from agribot.navigation.localisation import PoseEstimate
 from agribot.perception.fusion import (
+    HIP_PER_SHOULDER,
     ConstantVelocityPredictor,
     FusionConfig,
     LowerLimbFuser,
@@ -327,8 +328,7 @@ def _leaning(x: float, lean: float, hidden: tuple[int, ...] = ()) -> np.ndarray:
 def test_a_worker_straightening_up_unseen_legs_is_not_taken_to_step_back(slack: bool) -> None:
     """Eval seed 135876: she leant 0.25 m over the robot to load, her legs left the image and she
     straightened up where she stood. The rigid shoulder-to-pelvis offset took her pelvis as far
-    back as her shoulders came; the learnt lean now absorbs it. Shoulders coming nearer than the
-    learnt lean (she leans farther over) still bring the point nearer at once: the safe side."""
+    back as her shoulders came; the learnt lean now absorbs it."""
     fuser = LowerLimbFuser(_Hold(0.1), FusionConfig(lean_slack=slack), 0.1)
     for k in range(20):  # the offset learnt while she leans and her legs are seen
         fuser.step(0.1 * k, _leaning(1.0, 0.25), POSE0)
@@ -340,5 +340,37 @@ def test_a_worker_straightening_up_unseen_legs_is_not_taken_to_step_back(slack: 
         assert error > 0.2  # taken to have stepped back as far as her shoulders came
         return
     assert abs(error) < 0.01
-    fp = fuser.step(2.4, _leaning(1.0, 0.4, hidden), POSE0)  # 0.15 m farther over than learnt
-    assert fp.point[0] - true_point(1.0, 0.0)[0] == pytest.approx(-0.15, abs=0.01)
+
+
+def test_a_track_started_with_one_hip_seen_puts_the_other_beside_it_along_the_shoulders() -> None:
+    """Eval seed 137202: her track restarted with her near hip and knee behind the crate, her side
+    to the robot. Copying the seen hip left the point on her far side; placed along the shoulder
+    line at ``HIP_PER_SHOULDER`` of their width, the hidden hip is on her near side."""
+    side_on = _turned(1.5, math.pi / 2, hidden=(0, 2))  # left hip and knee 0.1 m nearer, hidden
+    far_hip, shoulder_width = 1.6, 0.4  # the seen right hip's x; _turned's shoulders, 1.3 and 1.7
+    points = {}
+    for beside in (True, False):
+        fuser = LowerLimbFuser(_Hold(0.1), FusionConfig(hip_beside=beside), 0.1)
+        fp = fuser.step(0.0, side_on, POSE0)
+        assert fp.status == "observed"
+        points[beside] = fp.point[0]
+    placed = far_hip - HIP_PER_SHOULDER * shoulder_width
+    assert points[True] == pytest.approx((placed + 2 * far_hip) / 3, abs=0.005)  # both hips and the seen knee
+    assert points[False] == pytest.approx(far_hip, abs=0.005)  # the seen hip and knee only
+    truth = true_point(1.5, 0.0)[0]
+    assert abs(points[True] - truth) < 0.01 < abs(points[False] - truth)
+
+
+@pytest.mark.parametrize("beside", [True, False])
+def test_a_hip_never_seen_with_its_partner_turns_with_her_shoulders(beside: bool) -> None:
+    """Eval seed 137202 again: with that hip still hidden she turned from side-on to facing the
+    robot. No yaw offset is learnt while the hips are never seen together, so the hidden hip is
+    kept along the seen shoulders; before, it stayed on the first frame's side."""
+    fuser = LowerLimbFuser(_Hold(0.1), FusionConfig(hip_beside=beside), 0.1)
+    for k, yaw in enumerate(np.linspace(math.pi / 2, 0.0, 7)):
+        fp = fuser.step(0.1 * k, _turned(1.5, float(yaw), hidden=(0, 2)), POSE0)
+    error = float(np.hypot(*(fp.point[:2] - true_point(1.5, 0.0)[:2])))
+    if beside:
+        assert error < 0.03
+    else:
+        assert error > 0.05

@@ -28,6 +28,9 @@ worker straightening up from leaning over the robot has not stepped back), and a
 further than ``torso_gate`` from it counts as lost: the legs' prediction has drifted from the
 person who is plainly still there. The merged pose is pushed into a ring
 buffer and is the history of the next prediction, so the pose is carried through occlusion.
+With ``hip_beside`` a hip not yet seen beside its partner, while both shoulders are seen, is
+placed beside the seen one along the shoulder line (:func:`beside_seen_hip`) instead of being
+copied from it (first frame) or kept on the first frame's side (later ticks).
 
 The ring buffer holds world-frame frames (x, y, z, ω) so that the robot's own motion is not
 mistaken for the person's; before each prediction the history is expressed in the current
@@ -80,6 +83,7 @@ class FusionConfig:
     knee_anchor: bool = True  # hips-only point, hips hidden, knees seen: anchor P_pre on the knees
     torso_gate: float = 0.5  # [m] fused pelvis this far from the shoulders' pelvis: lost
     lean_slack: bool = True  # a torso-anchored pelvis moves away only by what exceeds the learnt lean
+    hip_beside: bool = True  # a hip never seen with its partner: beside the seen one, along the shoulders
     torso_smoothing: float = 0.2  # EMA weight of each new shoulder-to-pelvis offset
     yaw_align: bool = True  # with a hip unseen, turn P_pre so its hip line follows the seen shoulders
     max_yaw_fix: float = 1.0  # [rad] larger disagreements are left alone (a mis-seen shoulder)
@@ -203,11 +207,35 @@ def point_of(joints: np.ndarray, method: str, usable: np.ndarray | None = None) 
     return vis.mean(axis=0)
 
 
+def beside_seen_hip(joints: np.ndarray, known: np.ndarray, shoulders: np.ndarray | None) -> np.ndarray:
+    """A missing hip never seen with its partner placed beside the seen one: ``joints`` (6, 3)
+    edited in place, returns ``known`` (6,) with that hip known.
+
+    With both shoulders seen (``shoulders`` (2, >=2), left then right, robot frame [m]) the hip
+    line is taken parallel to the shoulder line, ``HIP_PER_SHOULDER`` of its length (Winter), the
+    hidden hip on its own shoulder's side, at the seen hip's height. Copying the seen hip instead
+    put the following point (its x the nearer hip's) on the seen hip, up to half a pelvis too far
+    from a worker side-on to the robot, and the point jumped nearer when the other hip came into
+    view (behaviour eval seed 137202: her track restarted beside the robot with one hip seen, the
+    point 0.10 m too far, then a cut past the deceleration limit; she then turned to the robot with
+    that hip still hidden, and a hip kept on the first frame's side put the point 0.3 m to her
+    side). Without shoulders, or with none or both hips known, nothing changes."""
+    if known[0] == known[1] or shoulders is None or not np.isfinite(shoulders[:, :2]).all():
+        return known
+    seen, hidden = (0, 1) if known[0] else (1, 0)
+    joints[hidden, :2] = joints[seen, :2] + HIP_PER_SHOULDER * (shoulders[hidden, :2] - shoulders[seen, :2])
+    joints[hidden, 2] = joints[seen, 2]
+    out = np.asarray(known, dtype=bool).copy()
+    out[hidden] = True
+    return out
+
+
 def impute_missing(joints: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Fill never-seen joints of a first frame from the seen ones (body proportions, Winter).
 
     ``joints`` (6, 3), ``known`` (6,) bool; needs at least one known hip. A missing hip copies
-    the other; a missing knee or ankle stands below its hip at the standard height fraction.
+    the other (:func:`beside_seen_hip` places it first where the shoulders are seen); a missing
+    knee or ankle stands below its hip at the standard height fraction.
     """
     out = joints.copy()
     hips = [i for i in (0, 1) if known[i]]
@@ -388,13 +416,16 @@ class LowerLimbFuser:
             known = w >= 0.5
             if w[self._rows].sum() < cfg.start_support or not known[[0, 1]].any():
                 return FusedPose(t, nan6, w, None, None, None, math.inf, "waiting")
-            joints = impute_missing(np.where(known[:, None], obs, 0.0), known)
+            seen_shoulders = self._seen_shoulders(skeleton)
+            joints = np.where(known[:, None], obs, 0.0)
+            usable = beside_seen_hip(joints, known, seen_shoulders) if cfg.hip_beside else known
+            joints = impute_missing(joints, usable)
             w = np.where(known, w, 0.0)
             self._push(joints, w, pose)
             self.unobserved_for = 0.0
             self.unseen = np.where(known, 0.0, math.inf)
-            self._learn_torso(self._shoulders(self._seen_shoulders(skeleton)), joints, pose)
-            point = point_of(joints, cfg.following_point, known)
+            self._learn_torso(self._shoulders(seen_shoulders), joints, pose)
+            point = point_of(joints, cfg.following_point, usable)
             return FusedPose(t, joints, w, None, point, None, 0.0, "observed")
         if predicted is None:
             predicted = self.predictor.predict(self._history_in_robot_frame(pose))
@@ -476,9 +507,16 @@ class LowerLimbFuser:
         its partner (:func:`impute_missing`), as before. Copying moved the point half a pelvis
         (0.12 m) onto the seen hip in one tick, a second after the other went unseen: a bystander
         beside the robot's front, one hip in the image, came that much nearer and the braking
-        envelope cut the robot past its limit (behaviour eval seeds 135376, 135430)."""
+        envelope cut the robot past its limit (behaviour eval seeds 135376, 135430).
+
+        With ``hip_beside``, while the hips have never been seen together (no yaw offset learnt:
+        the fused line is only the first frame's guess) and both shoulders are seen, the hip is
+        placed along the shoulders instead (:func:`beside_seen_hip`): a worker who turns with one
+        hip hidden keeps her hidden hip on her own side."""
         if fresh[0] == fresh[1]:
             return fresh
+        if self.config.hip_beside and self.yaw_offset is None and shoulders is not None:
+            return beside_seen_hip(joints, fresh, shoulders)
         seen, hidden = (0, 1) if fresh[0] else (1, 0)
         width = self.hip_width
         if width is None and shoulders is not None:
