@@ -131,8 +131,13 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "followed, checked on tune seeds 0-119); eval seeds 136090-136629 were reported on, then their three "
             "steps looked into (none fixed) and their 5 missed emergency stops (the glimpsed outer wrist of the "
             "overhead rule followed, checked on tune seeds 0-119 of the estop and crossing families); eval seeds "
-            "136630-137169 and 137170-137709 were reported on (this code); eval seeds from 137710 were never "
-            "used")  # fmt: skip
+            "136630-137169 and 137170-137709 were reported on (the previous stop's code), then their 11 steps beyond "
+            "the acceleration limit replayed and 137202, 137358 and 137376 looked into (the hip beside the seen one "
+            "along the shoulders followed, checked on tune seeds 0-119 of the harvest family; a bound on the torso "
+            "anchor's pull and a braking envelope planned with her own approach speed tried and dropped); eval seeds "
+            "137710-138249 were reported on (this code), then 137835, 137850, 138000 and 138174 looked into (a "
+            "persistence on the near goal's walking-away release tried and dropped on tune seeds 0-119 of the "
+            "harvest family); eval seeds from 138250 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
