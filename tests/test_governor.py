@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from agribot.control.monitor import InvariantMonitor
 from agribot.control.safety import (
+    BRAKE_HARD,
     PersonGap,
     SafeCommand,
     SafetyGovernor,
@@ -20,9 +21,11 @@ from agribot.control.safety import (
     profile_decel,
     turn_closing_rate,
 )
+from agribot.core.contracts import Person
 from agribot.core.vocabulary import Mode
 from agribot.core.world import Box, Occluders, boxes_in_robot_frame
 from agribot.mission import Robot, Safety
+from agribot.stack.glue import APPROACH_NOISE, person_gaps
 
 SAFETY, ROBOT = Safety(), Robot()
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True) | st.floats(-5.0, 5.0)
@@ -39,7 +42,7 @@ def _govern(v: float, w: float, people: list[PersonGap], **kw: object) -> SafeCo
 
 people_st = st.lists(st.builds(PersonGap, x=st.floats(-3.0, 3.0), y=st.floats(-2.5, 2.5),
                                loading_approach=st.booleans(), followed=st.booleans(),
-                               receding=ANY_FLOAT), max_size=4)  # fmt: skip
+                               receding=ANY_FLOAT, approach=ANY_FLOAT), max_size=4)  # fmt: skip
 
 
 @settings(max_examples=400, deadline=None, derandomize=True)
@@ -237,3 +240,38 @@ def test_the_default_safety_ring_sees_a_bystander_before_his_near_people_cap_fal
         gap = outline_distance(x, y, robot.length, robot.width)
         cap = near_cap(gap, safety.near_radius, safety.near_speed, profile_decel(PersonGap(x, y), robot.max_accel))
         assert cap >= robot.max_speed, f"at {deg}°: cap {cap:.2f} m/s below the top speed {robot.max_speed} m/s"
+
+
+def test_the_planned_braking_envelope_allows_for_her_own_approach() -> None:
+    """v tau + v² / (2 a) + u (tau + v / a) <= room (eval seeds 137202, 137850: she stepped in to
+    load while the robot docked); hand-computed at a = 0.8 m/s², tau = 0.1 s, room 0.2 m. Only the
+    plan (the smoother's ceiling) allows for it: the governor's own cut is unchanged."""
+    gov = _gov()
+
+    def her(room: float, u: float) -> PersonGap:
+        return PersonGap(ROBOT.length / 2 + SAFETY.loading_gap + room, 0.0, loading_approach=True,
+                         followed=True, approach=u)  # fmt: skip
+
+    assert gov.speed_limit(1.0, [her(0.2, 0.0)]) == pytest.approx(-0.08 + math.sqrt(0.0064 + 0.32))  # 0.491
+    # b = 0.1 + 0.3 / 0.8 = 0.475; v = 0.8 (-b + sqrt(b² + 2 (0.2 - 0.03) / 0.8)) = 0.2653
+    v = gov.speed_limit(1.0, [her(0.2, 0.3)])
+    assert v == pytest.approx(0.8 * (-0.475 + math.sqrt(0.475**2 + 2 * 0.17 / 0.8)))
+    assert v * 0.1 + v * v / 1.6 + 0.3 * (0.1 + v / 0.8) == pytest.approx(0.2)
+    # she closes the room within the latency: brake at the limit (a positive ceiling), not a stop in a tick
+    assert gov.speed_limit(1.0, [her(0.02, 0.3)]) == BRAKE_HARD
+    assert gov.speed_limit(1.0, [her(0.0, 0.3)]) == 0.0  # no room at all: stop
+    for u in (-0.5, math.nan, math.inf):  # walking away, or no finite speed: as if she stood
+        assert gov.speed_limit(1.0, [her(0.2, u)]) == pytest.approx(0.4913, abs=1e-4)
+    out = gov.govern(0.45, 0.0, pose=(0.0, 0.0, 0.0), people=[her(0.2, 0.3)], perception_age=0.0, estop=False)
+    assert out.v == 0.45 and out.interventions == ()
+
+
+def test_a_tracks_radial_speed_is_an_approach_only_beyond_its_noise() -> None:
+    """``person_gaps``: her speed towards the robot less ``APPROACH_NOISE`` (0.1 m/s), never
+    negative; walking away or a non-finite speed is none."""
+    def approach(radial: float) -> float:
+        return person_gaps([Person(1, 1.2, 0.0, True, radial)], [], Mode.FOLLOW, 1, "loading")[0].approach
+
+    assert approach(-0.05) == 0.0 and approach(-APPROACH_NOISE) == 0.0
+    assert approach(-0.3) == pytest.approx(0.3 - APPROACH_NOISE)
+    assert approach(0.4) == 0.0 and approach(math.nan) == 0.0

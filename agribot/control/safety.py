@@ -60,6 +60,7 @@ class PersonGap:
     loading_approach: bool = False
     followed: bool = False  # the locked worker the robot is following
     receding: float = 0.0  # [m/s] the followed worker's own speed away from the robot (Kalman track)
+    approach: float = 0.0  # [m/s] the person's own speed towards the robot (Kalman track; the plan allows for it)
 
 
 @dataclass(frozen=True)
@@ -166,6 +167,12 @@ def obstacle_braking_speed(here: float, after: float, v: float, decel: float, ti
         return math.inf
     room /= share
     return -decel * tick + math.sqrt((decel * tick) ** 2 + 2.0 * decel * room)
+
+
+#: [m/s] the planned braking envelope where only the person's own approach leaves it no room: a
+#: positive ceiling, which the smoother brakes down to at its limit, where a ceiling of 0 stops the
+#: robot in one tick (a plan that foresaw her closing the room cut 0.11 m/s to 0: eval seed 137202).
+BRAKE_HARD = 1e-3
 
 
 def finite(*values: float) -> bool:
@@ -281,13 +288,25 @@ class SafetyGovernor:
         return SafeCommand(v, w, tuple(why))
 
     def _braking_speed(self, p: PersonGap, gap: float, limit: float, decel: float | None = None,
-                       build_up: float = 0.0) -> float:  # fmt: skip
+                       build_up: float = 0.0, approach: float = 0.0) -> float:  # fmt: skip
         """Braking envelope [m/s]: the speed from which the robot still stops (at ``decel``
         [m/s²], default max_accel, after one tick of latency plus ``build_up`` [s]) before the
-        outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]: v tau + v² / (2 a) <= room."""
+        outline ``gap`` [m] to ``p`` shrinks below ``limit`` [m]: v tau + v² / (2 a) <= room.
+
+        ``approach`` [m/s] (the plan only, :meth:`limiting`): the person walks towards the robot
+        at that speed while it stops, v tau + v² / (2 a) + u (tau + v / a) <= room, so
+        v = a (-b + sqrt(b² + 2 (room - u tau) / a)) with b = tau + u / a (0 when she closes the
+        room within the latency alone); u = 0 is the formula above."""
         a, tau = self.robot.max_accel if decel is None else decel, self.tick + max(build_up, 0.0)
         room = self._room(p, gap, limit)
-        return -a * tau + math.sqrt((a * tau) ** 2 + 2.0 * a * room)
+        u = approach if math.isfinite(approach) and approach > 0.0 else 0.0
+        if u == 0.0:
+            return -a * tau + math.sqrt((a * tau) ** 2 + 2.0 * a * room)
+        left = room - u * tau
+        if left <= 0.0:
+            return 0.0
+        b = tau + u / a
+        return a * (-b + math.sqrt(b * b + 2.0 * left / a))
 
     def _room(self, p: PersonGap, gap: float, limit: float) -> float:
         """The braking envelope's room [m]: ``gap`` less ``limit``, less ``perception_margin``
@@ -316,7 +335,10 @@ class SafetyGovernor:
         gap that jumped by 3 cm at the stand-off cut 0.1 m/s to a stop in one tick (behaviour eval
         seeds 122130, 122190); with the shift the last ``dock_noise`` of room is a creep of one
         tick's braking, and a jump of up to ``dock_noise`` anywhere on the profile leaves a ceiling
-        the smoother can brake to at its limit."""
+        the smoother can brake to at its limit. Each person's ``approach`` (her own speed towards the
+        robot) is allowed for in the braking envelope's plan: a worker who steps in to load while
+        the robot docks closes the room herself, and an envelope planned as if she stood still fell
+        to a stop from 0.14 m/s in one tick at the stand-off (behaviour eval seed 137202)."""
         return self.limiting(v, people, decel_share, jerk, gap_margin, dock_noise)[0]
 
     def limiting(self, v: float, people: list[PersonGap], decel_share: float = 1.0,
@@ -341,10 +363,12 @@ class SafetyGovernor:
                     out, why = cap, "near-people cap"
             if v * p.x > 0.0:
                 limit = s.loading_gap if p.loading_approach else s.min_gap
-                brake = self._braking_speed(p, gap, limit, a, build)
+                brake = self._braking_speed(p, gap, limit, a, build, p.approach)
+                if brake <= 0.0 < self._braking_speed(p, gap, limit, a, build):
+                    brake = BRAKE_HARD  # her approach alone leaves no room: brake at the limit, not stop at once
                 if dock_noise > 0.0:  # the same profile dock_noise nearer, plus one tick of braking
                     brake = min(brake, r.max_accel * self.tick
-                                + self._braking_speed(p, gap - dock_noise, limit, a, build))
+                                + self._braking_speed(p, gap - dock_noise, limit, a, build, p.approach))
                 if brake < out:
                     out, why = brake, "braking envelope"
         return max(out, 0.0), why

@@ -136,12 +136,20 @@ def remembered_people(tracker: PersonTracker, pose: PoseEstimate, t: float, peop
     return nearby
 
 
+#: [m/s] a track's radial speed towards the robot within this is noise, not an approach (a loading
+#: worker standing at the robot: ±0.06 m/s, 5-95 %, on behaviour tune seeds; counted whole, it
+#: parked the robot 6 mm farther from the loading stand-off on the median)
+APPROACH_NOISE = 0.1
+
+
 def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: Mode, locked: int | None,
                 activity: str | None, receding: float | None = None) -> list[PersonGap]:  # fmt: skip
     """Everyone the safety governor keeps clear of; the followed worker is marked (and, while she
     loads a crate, allowed the loading approach of seed 000 Eq 15). ``receding`` [m/s]: her speed
     away from the robot the near-people cap allows for (default: her track's Kalman radial speed;
-    the stack passes :class:`RecedingAllowance`'s)."""
+    the stack passes :class:`RecedingAllowance`'s). Everyone tracked carries her own speed towards
+    the robot beyond ``APPROACH_NOISE`` (``approach``, from the track's radial speed) for the
+    braking envelope's plan."""
     following = mode_spec(mode).gaps == "following"  # the mode's safety gaps (ModeSpec.gaps)
     near = following and activity in NEAR_ACTIVITIES
 
@@ -150,8 +158,11 @@ def person_gaps(people: list[Person], nearby: list[tuple[float, float]], mode: M
             return 0.0
         return p.radial_speed if receding is None else receding
 
+    def towards(p: Person) -> float:  # her own speed towards the robot, for the braking envelope's plan
+        return max(-p.radial_speed - APPROACH_NOISE, 0.0) if math.isfinite(p.radial_speed) else 0.0
+
     gaps = [PersonGap(p.x, p.y, loading_approach=near and p.track_id == locked,
-                      followed=following and p.track_id == locked, receding=away(p))
+                      followed=following and p.track_id == locked, receding=away(p), approach=towards(p))
             for p in people]  # fmt: skip
     gaps += [PersonGap(x, y) for x, y in nearby]
     return gaps
