@@ -137,7 +137,9 @@ TUNED_ON = ("tune seeds 0-59 (families built on 0-11; the loop fixes chosen on 0
             "anchor's pull and a braking envelope planned with her own approach speed tried and dropped); eval seeds "
             "137710-138249 were reported on (this code), then 137835, 137850, 138000 and 138174 looked into (a "
             "persistence on the near goal's walking-away release tried and dropped on tune seeds 0-119 of the "
-            "harvest family); eval seeds from 138250 were never used")  # fmt: skip
+            "harvest family; the braking envelope planned with her own approach speed beyond 0.1 m/s followed, "
+            "checked on tune seeds 0-119 of the harvest and crossing families); eval seeds 138250-138789 were "
+            "reported on (this code); eval seeds from 138790 were never used")  # fmt: skip
 ORIGIN = (39.3621, 22.9420)
 POSTURES = ("standing", "semi_squat", "crouch")
 HAND_TOP = 1.15  # raised or waving hand above the ground / body height (measured on the sim body: 1.09-1.13)
